@@ -72,9 +72,15 @@ class AidingConfig:
         Eqs. 5.7-5.8 or eqs. 5.5-5.6.
     cupt_while_drilling : bool
         Continuous CUPT between stations from the SINS inclination and azimuth.
+    heading_mode : {"epoch", "station"}
+        ``"epoch"``: a magnetometer heading at every filter epoch of a stop
+        (from the sensors averaged over the epoch), as ZUPTs are - the
+        thesis' "while at these stations, ZUPT, MCM update and azimuth
+        updates are available" (§5.3). ``"station"``: one survey per
+        station, averaged over ``heading_average`` seconds.
     heading_delay : float
-        Seconds after a stop at which the magnetometer survey is taken
-        (averaged over ``heading_average`` seconds).
+        Seconds after a stop before the magnetometer is read (the tool
+        settles).
     vertical_inclination : float
         Below this inclination (rad) the heading update uses the bearing of
         body z instead of the azimuth.
@@ -97,6 +103,7 @@ class AidingConfig:
     update_rate: float = 1.0
     velocity_form: str = "vector"
     cupt_while_drilling: bool = True
+    heading_mode: str = "epoch"
     heading_delay: float = 5.0
     heading_average: float = 20.0
     vertical_inclination: float = 5.0 * DEG
@@ -109,6 +116,8 @@ class AidingConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}: must be a positive number, got {v!r}")
+        if self.heading_mode not in ("epoch", "station"):
+            raise ValueError(f"heading_mode: {self.heading_mode!r} must be 'epoch' or 'station'")
         if self.velocity_form not in ("vector", "magnitude"):
             raise ValueError(f"velocity_form: {self.velocity_form!r} must be 'vector' or 'magnitude'")
         for i, w in enumerate(self.outages):
@@ -137,7 +146,9 @@ class Measurements:
     ``station_inc``, ``station_azi`` (s,) the station surveys; ``heading``
     (s,) the magnetometer heading of each station (true; azimuth or bearing
     of body z, see ``heading_is_bearing``) and ``heading_epoch`` (s,) the
-    epoch at which it is used.
+    epoch at which it is used; ``epoch_heading`` (m,) the heading from the
+    sensors averaged over each epoch of a stop (NaN elsewhere) and
+    ``epoch_heading_is_bearing`` (m,).
     """
 
     t: np.ndarray
@@ -156,6 +167,8 @@ class Measurements:
     heading_is_bearing: np.ndarray
     heading_epoch: np.ndarray
     station_epoch: np.ndarray
+    epoch_heading: np.ndarray = None
+    epoch_heading_is_bearing: np.ndarray = None
     config: AidingConfig = field(repr=False, default=None)
 
 
@@ -220,6 +233,13 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     beta = dogleg(prev_inc, prev_azi, s_inc, s_azi)
     s_sigma = mcm_position_sigma(prev_inc, prev_azi, s_inc, s_azi, beta, cfg.md_sigma, cfg.position_floor)
     # magnetometer heading at each station, from the measured sensors averaged over a window
+    def _heading(fb, bb):
+        inc, azi_m, tf = magnetics.survey_from_readings(fb, bb)
+        bearing = inc < cfg.vertical_inclination
+        # near vertical: the bearing of body z from magnetic north (azimuth + gravity toolface; at
+        # exactly zero inclination the survey returns azimuth 0 and the magnetic toolface)
+        return np.mod(np.where(bearing, azi_m + tf, azi_m) + declination, 2 * np.pi), bearing
+
     heading = np.empty(len(st))
     is_bearing = np.zeros(len(st), dtype=bool)
     h_epoch = np.full(len(st), -1)
@@ -235,15 +255,18 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
             continue
         fb = f_b[max(i0 - 1, 0):i1 - 1].mean(axis=0)
         bb = B_b[i0:i1].mean(axis=0)
-        inc, azi_m, tf = magnetics.survey_from_readings(fb, bb)
-        if inc < cfg.vertical_inclination:
-            # near vertical: the bearing of body z from magnetic north (azimuth + gravity toolface)
-            heading[j] = np.mod(float(azi_m + tf) + declination, 2 * np.pi) if inc > 0 else \
-                np.mod(float(tf) + declination, 2 * np.pi)
-            is_bearing[j] = True
-        else:
-            heading[j] = np.mod(float(azi_m) + declination, 2 * np.pi)
+        h, b = _heading(fb, bb)
+        heading[j], is_bearing[j] = float(h), bool(b)
         e = np.searchsorted(t, t1)
         h_epoch[j] = e if e < t.size else -1
+    # a heading at every epoch of a stop, from the sensors averaged over the epoch (IMU sample i
+    # takes the state from reference sample i to i + 1; magnetometer readings are per reference sample)
+    n_e = t.size
+    fb_e = f_b[:n_e * step].reshape(n_e, step, 3).mean(axis=1)
+    bb_e = B_b[1:n_e * step + 1].reshape(n_e, step, 3).mean(axis=1)
+    e_head, e_bear = _heading(fb_e, bb_e)
+    t_stop = st.t_start_s.to_numpy()[np.clip(station_id, 0, None)]
+    settled = (mode != DRILLING) & (station_id >= 0) & (t - 1.0 / cfg.update_rate >= t_stop + cfg.heading_delay)
+    e_head = np.where(settled, e_head, np.nan)
     return Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
-                        heading, is_bearing, h_epoch, st_epoch, cfg)
+                        heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, cfg)

@@ -22,7 +22,9 @@ sensor biases; measurement models are the nonlinear ones of §5.2.5.
 
 EKF. The same measurements, the nominal state propagated by the same
 mechanization, the covariance by the linearised error dynamics
-(psi-angle model in ENU: Groves 2013 ch. 14, Shin 2005 ch. 2) and the
+(phi-angle model in ENU: Groves 2013 ch. 14, Shin 2005 ch. 2; of the
+gravity couplings only the vertical one is kept) with the attitude-dependent
+blocks evaluated at the attitude half-way through the cycle, and the
 measurement matrices by central differences of the same measurement
 functions at the estimate; errors are fed back after each update.
 
@@ -218,11 +220,13 @@ def epoch_updates(meas: Measurements, j: int, x: NavStates, origin, cfg) -> list
             s = s[0]
             ups.append(Update("station", meas.station_pos[s], np.diag(meas.station_sigma[s] ** 2),
                               lambda X: h_position(X, origin), np.zeros(3, bool)))
-        s = np.nonzero(meas.heading_epoch == j)[0]
-        if s.size and np.isfinite(meas.heading[s[0]]):
-            s = s[0]
-            bearing = bool(meas.heading_is_bearing[s])
-            ups.append(Update("heading", np.array([meas.heading[s]]), np.array([[cfg.heading_sigma**2]]),
+        if cfg.heading_mode == "epoch":
+            z_h, bearing = meas.epoch_heading[j], bool(meas.epoch_heading_is_bearing[j])
+        else:
+            s = np.nonzero(meas.heading_epoch == j)[0]
+            z_h, bearing = (meas.heading[s[0]], bool(meas.heading_is_bearing[s[0]])) if s.size else (np.nan, False)
+        if np.isfinite(z_h):
+            ups.append(Update("heading", np.array([z_h]), np.array([[cfg.heading_sigma**2]]),
                               lambda X, b=bearing: h_heading(X, b), np.ones(1, bool)))
     return ups
 
@@ -361,10 +365,10 @@ class EKF:
         self.cfg = fcfg
         self.t = 0.0
 
-    def F(self):
+    def F(self, C):
+        """The error dynamics at the current position and velocity, body-to-nav DCM ``C`` for the bias terms."""
         lat, lon, h = self.x.pos[0]
         v = self.x.v[0]
-        C = _fast.dcm_batch(self.x.q)[0]
         R_M, R_N = earth.radii_of_curvature(lat)
         w_ie = earth.earth_rate_n(lat)
         w_en = earth.transport_rate_n(lat, h, v)
@@ -377,19 +381,23 @@ class EKF:
         F[ATT, VEL] = -np.array([[0.0, -1.0 / (R_M + h), 0.0], [1.0 / (R_N + h), 0.0, 0.0],
                                  [math.tan(lat) / (R_N + h), 0.0, 0.0]])
         F[ATT, BG] = -C
-        self._C = C
+        F[VEL, BA] = -C
         return F
 
     def predict(self, dtheta, dv, dt, pdth, pdv, t):
         T = dt * dtheta.shape[0]
-        F = self.F()
-        # specific force over the block, for the velocity-attitude coupling
-        f_n = self._C @ (dv.sum(axis=0) / T - self.x.ba[0])
-        F[VEL, ATT] = -_skew(f_n)
-        F[VEL, BA] = -self._C
-        Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
         x = self.x
+        q_start = x.q[0].copy()
         propagate_batch(x.q, x.v, x.pos, pdth[None, :].copy(), pdv[None, :].copy(), dtheta, dv, dt, x.bg, x.ba)
+        # the cycle's attitude for the couplings: half-way between start and end. With the string
+        # turning 10 deg/s the attitude at the start of a 1 s cycle would resolve the mean specific
+        # force (and the biases) about 5 deg off, i.e. ~0.5 m/s^2 of false horizontal force
+        q_end = x.q[0]
+        q_mid = q_start + (q_end if q_start @ q_end >= 0 else -q_end)
+        C = _fast.dcm_batch((q_mid / np.linalg.norm(q_mid))[None, :])[0]
+        F = self.F(C)
+        F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
+        Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
         self.P = Phi @ self.P @ Phi.T + self.cfg.Q(T)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t

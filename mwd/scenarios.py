@@ -5,9 +5,8 @@ environment, the aiding (Table 5-3, outages of Tables 5-5 and 5-6), the
 initial errors (Table 5-2) and the filter settings. :func:`run` executes it:
 reference, error-free IMU and magnetometer, sensor errors, aiding
 measurements, alignment and filter; a scenario plus a seed determines the
-run bit for bit. (Known defect, to be fixed: :func:`mwd.sensors.corrupt`
-rebuilds its seed sequence from the entropy alone, so its ``shock`` stream
-coincides with the aiding's MD-error stream; only Case 5 draws from it.)
+run bit for bit; the sensor errors and the aiding draw from two spawned,
+independent seed sequences.
 
 File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
 
@@ -20,7 +19,8 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         calibration_temperature_degc, shocks: [{start_s, peak_g, axis (x|y|z),
         duration_s, count, interval_s}]
     aiding: md_sigma_m, zupt_sigma_mps, heading_sigma_deg, update_rate_hz,
-        velocity_form (vector|magnitude), cupt_while_drilling, outages_s: [[start, end], ...]
+        velocity_form (vector|magnitude), heading_mode (epoch|station), cupt_while_drilling,
+        outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
 """
@@ -46,7 +46,7 @@ _SECTIONS = {
     "environment": {"vibration_drilling_mps2", "vibration_stationary_mps2", "surface_temperature_degc",
                     "gradient_degc_per_m", "drilling_heating_degc_per_m", "calibration_temperature_degc",
                     "shocks"},
-    "aiding": {"md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form",
+    "aiding": {"md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
                "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"},
     "initial": {"position_error_m", "velocity_error_mps", "alignment_s"},
     "filter": {"q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"},
@@ -173,7 +173,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         update_rate=_num(s, "update_rate_hz", where + "aiding", 1.0, True),
         lateral_velocity_sigma=_num(s, "lateral_velocity_sigma_mps", where + "aiding", 0.01, True),
         position_floor=_num(s, "position_floor_m", where + "aiding", 0.05, True),
-        velocity_form=str(s.get("velocity_form", "vector")),
+        velocity_form=str(s.get("velocity_form", "vector")), heading_mode=str(s.get("heading_mode", "epoch")),
         cupt_while_drilling=bool(s.get("cupt_while_drilling", True)), outages=tuple(outages))
     s = sec["initial"]
     f = sec["filter"]
@@ -275,3 +275,67 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None) -> Result:
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est)
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
+
+
+def monte_carlo(scn: Scenario, filter_name="ukf", seeds=range(1, 6)):
+    """RMS table (one row per seed, :data:`mwd.metrics.RMS_COLUMNS`) of the same scenario run with several seeds.
+
+    One seed's RMS is one draw of the sensor and aiding errors; this shows
+    how far it moves from draw to draw.
+    """
+    import pandas as pd
+
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds: give at least one seed")
+    rows = {s: run(scn, filter_name, seed=s).rms for s in seeds}
+    out = pd.DataFrame(rows).T
+    out.index.name = "seed"
+    return out
+
+
+def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
+    """Free-inertial attitude drift over one stand of drilling, one sensor error term at a time.
+
+    For each term the IMU of the scenario is corrupted by that term alone
+    and the mechanization runs free (height held) from the true state at the
+    end of each of ``stands``' connections to the start of the next stop.
+    Returns a DataFrame indexed by term with the RMS over stands and seeds of
+    the inclination, azimuth and toolface errors at the end of the stand
+    (degrees): the error budget the filter has to remove between two
+    stations.
+    """
+    import pandas as pd
+
+    from . import attitude, strapdown
+
+    terms = tuple(scn.terms if terms is None else terms)
+    bad = [t for t in terms if t not in sensors.TERMS]
+    if bad:
+        raise ValueError(f"terms: unknown error term {bad[0]!r}")
+    well_m = scn.plan.survey_m()
+    ref = kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
+    ideal = imu.ideal_imu(ref)
+    st = ref.stations
+    stands = [int(j) for j in stands]
+    if not stands or min(stands) < 0 or max(stands) >= len(st) - 1:
+        raise ValueError(f"stands: {stands!r} must be station indices in [0, {len(st) - 2}]")
+    windows = [(int(np.searchsorted(ref.t, st.t_end_s.iloc[j])), int(np.searchsorted(ref.t, st.t_start_s.iloc[j + 1])))
+               for j in stands]
+    ends = np.array([b for _, b in windows])
+    i_t, a_t, t_t = attitude.inc_azi_tf_from_C_bn(ref.C_bn(ends))
+    wrap = lambda x: np.angle(np.exp(1j * x)) / DEG  # noqa: E731
+    rows = {}
+    for term in terms:
+        e = []
+        for seed in seeds:
+            m = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=int(seed), terms=(term,))
+            for (a, b), it, at, tt in zip(windows, i_t, a_t, t_t):
+                sol = strapdown.free_inertial_from_reference(ref, m.imu, a, b, hold_height=True, out_every=b - a)
+                i, az, tf = attitude.inc_azi_tf_from_C_bn(attitude.C_from_quat(sol.q_bn[-1:]))
+                e.append((wrap(i[0] - it), wrap(az[0] - at), wrap(tf[0] - tt)))
+        e = np.array(e)
+        rows[term] = dict(zip(("inclination_deg", "azimuth_deg", "toolface_deg"), np.sqrt(np.mean(e**2, axis=0))))
+    out = pd.DataFrame(rows).T
+    out.index.name = "term"
+    return out

@@ -392,7 +392,12 @@ class Measured:
 
 
 def _streams(seed):
-    ss = np.random.SeedSequence(seed if not isinstance(seed, np.random.SeedSequence) else seed.entropy)
+    # a SeedSequence is copied with its spawn key (which keeps it apart from its siblings); the copy
+    # keeps repeated calls with the same object identical (spawning advances the original)
+    if isinstance(seed, np.random.SeedSequence):
+        ss = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size)
+    else:
+        ss = np.random.SeedSequence(seed)
     return {name: np.random.default_rng(child) for name, child in zip(TERMS, ss.spawn(len(TERMS)))}
 
 

@@ -56,6 +56,38 @@ def test_station_headings_and_coordinates(case1_measurements, case1_reference):
     assert np.abs(z).max() < 5
 
 
+def test_epoch_headings_cover_the_settled_stops(case1_measurements, case1_reference):
+    from mwd import attitude, filters
+
+    m = case1_measurements
+    ok = np.isfinite(m.epoch_heading)
+    # only stationary epochs, and none in the first heading_delay seconds of a stop
+    assert ok.sum() > 0 and not np.any(m.mode[ok] == DRILLING)
+    t_stop = case1_reference.stations.t_start_s.to_numpy()[m.station_id[ok]]
+    assert np.all(m.t[ok] - 1.0 >= t_stop + m.config.heading_delay)
+    first_of_stop = np.nonzero(ok & ~np.r_[False, ok[:-1]])[0]
+    assert len(first_of_stop) == len(case1_reference.stations)  # every stop has its headings
+    # error-free magnetometer: each epoch's heading is the true one at mid-epoch (declination change as above)
+    k_mid = m.k[ok] - 50
+    inc, azi, tf = attitude.inc_azi_tf_from_C_bn(case1_reference.C_bn(k_mid))
+    truth = np.where(m.epoch_heading_is_bearing[ok], np.mod(azi + tf, 2 * np.pi), azi)
+    assert np.abs(np.angle(np.exp(1j * (m.epoch_heading[ok] - truth)))).max() < 1e-4
+    # the filter takes one heading per settled stationary epoch in "epoch" mode, one per station otherwise
+    x = filters.NavStates(case1_reference.q_bn[:1], case1_reference.v_n[:1],
+                          np.array([[case1_reference.lat[0], case1_reference.lon[0], case1_reference.h[0]]]),
+                          np.zeros((1, 3)), np.zeros((1, 3)))
+    j = int(np.nonzero(ok)[0][3])
+    names = {u.name for u in filters.epoch_updates(m, j, x, case1_reference.origin, m.config)}
+    assert "heading" in names
+    from dataclasses import replace
+    station_cfg = replace(m.config, heading_mode="station")
+    n_station = sum("heading" in {u.name for u in filters.epoch_updates(m, i, x, case1_reference.origin, station_cfg)}
+                    for i in np.nonzero(m.mode != DRILLING)[0])
+    assert n_station == np.sum(m.heading_epoch >= 0)
+    with pytest.raises(ValueError, match="heading_mode"):
+        AidingConfig(heading_mode="always")
+
+
 def test_outages_remove_depth_updates(case1_measurements, case1_reference):
     from mwd import filters
 

@@ -2,8 +2,13 @@
 scenario files are rejected naming the key.
 
 Outside references: thesis Tables 5-2 (initial errors), 5-3 (aiding accuracy),
-5-5 and 5-6 (outage windows) and section 5.3 (speeds, shocks)."""
+5-5 and 5-6 (outage windows) and section 5.3 (speeds, shocks); the angle random
+walk's growth sigma = N sqrt(T) per axis (IEEE Std 952-1997, annex C); a gyro
+bias c_G f (eq. 4.8) on every axis is a rotation rate c_G g about the vertical."""
 
+import math
+
+import numpy as np
 import pytest
 
 from mwd import scenarios
@@ -33,6 +38,7 @@ def test_the_five_cases():
     ({"plan": "thesis_table_5_4.yaml", "environment": {"shocks": [{"start_s": 1, "peak_g": 5, "axis": "w"}]}},
      r"shocks\[0\].axis"),
     ({"plan": "thesis_table_5_4.yaml", "seed": -3}, "seed"),
+    ({"plan": "thesis_table_5_4.yaml", "aiding": {"heading_mode": "often"}}, "heading_mode: 'often'"),
     ({}, "plan: missing"),
     ({"plan": "thesis_table_5_4.yaml", "date": "2040-01-01"}, "outside the IGRF-14"),
 ])
@@ -44,3 +50,36 @@ def test_bad_scenarios_name_the_key(d, message):
 def test_unknown_filter(short_scenario):
     with pytest.raises(ValueError, match="filter: 'pf'"):
         scenarios.run(short_scenario, "pf")
+
+
+def test_stand_drift_follows_the_angle_random_walk_and_the_g_sensitivity():
+    scn = scenarios.load_scenario("case1")
+    d = scenarios.stand_drift(scn, terms=("noise", "g_sensitivity"), stands=range(8, 15), seeds=range(4))
+    ref_stand = 30.0 / scn.schedule.speed + scn.schedule.speed / scn.schedule.accel  # cruise plus the two ramps
+    N = scn.model.gyro.white_noise  # rad/sqrt(s)
+    inc = 50.0 * DEG  # the hold of the Table 5-4 well at these stands
+    sigma = N * math.sqrt(ref_stand)
+    # inclination: one random-walk axis; azimuth: the vertical axis and the in-plane tilt seen through 1/sin(inc)
+    assert d.loc["noise", "inclination_deg"] == pytest.approx(sigma / DEG, rel=0.3)  # 28 draws
+    assert d.loc["noise", "azimuth_deg"] == pytest.approx(sigma / math.sin(inc) / DEG, rel=0.3)
+    # g-sensitivity on every axis: c_G g about the vertical, whatever the string rotation does
+    c_g = scn.model.gyro.g_sensitivity * 9.81
+    assert d.loc["g_sensitivity", "azimuth_deg"] == pytest.approx(c_g * ref_stand / DEG, rel=0.05)
+    assert d.loc["g_sensitivity", "inclination_deg"] < 0.05 * d.loc["g_sensitivity", "azimuth_deg"]
+
+
+def test_stand_drift_and_monte_carlo_reject_bad_arguments(short_scenario):
+    with pytest.raises(ValueError, match="terms: unknown error term 'wobble'"):
+        scenarios.stand_drift(short_scenario, terms=("wobble",))
+    with pytest.raises(ValueError, match="stands"):
+        scenarios.stand_drift(short_scenario, terms=("noise",), stands=[500])
+    with pytest.raises(ValueError, match="seeds"):
+        scenarios.monte_carlo(short_scenario, "ekf", seeds=[])
+
+
+def test_monte_carlo_rows_are_the_single_runs(short_scenario):
+    mc = scenarios.monte_carlo(short_scenario, "ekf", seeds=[3, 4])
+    assert list(mc.index) == [3, 4]
+    one = scenarios.run(short_scenario, "ekf", seed=4).rms
+    np.testing.assert_array_equal(mc.loc[4].to_numpy(), one.to_numpy())
+    assert not np.array_equal(mc.loc[3].to_numpy(), mc.loc[4].to_numpy())

@@ -116,6 +116,21 @@ def test_turn_on_bias_is_a_constant_and_terms_have_their_own_streams(case1_refer
     np.testing.assert_array_equal(a.imu.dtheta, c.imu.dtheta)  # a seed fixes the run bit for bit
 
 
+def test_spawned_seed_sequences_give_independent_streams_and_repeat():
+    # siblings spawned from one root (the scenario's sensors and aiding) must not share a stream,
+    # and passing the same SeedSequence twice must give the same draws (numpy's spawn key semantics)
+    root = np.random.SeedSequence(1)
+    s_sensors, s_aiding = root.spawn(2)
+    aiding_draw = np.random.default_rng(s_aiding).normal(size=8)
+    streams = sensors._streams(s_sensors)
+    for name, rng in streams.items():
+        assert not np.array_equal(rng.normal(size=8), aiding_draw), name
+    again = sensors._streams(s_sensors)
+    first = sensors._streams(s_sensors)
+    for name in sensors.TERMS:
+        np.testing.assert_array_equal(again[name].normal(size=4), first[name].normal(size=4))
+
+
 def test_temperature_bias_follows_the_profile(case1_reference, case1_imu):
     env = Environment()
     model = sensors.load_preset("thesis_table_5_1")
