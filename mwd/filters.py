@@ -359,10 +359,16 @@ class EKF:
 
     name = "ekf"
 
-    def __init__(self, x0: NavStates, fcfg: FilterConfig):
+    def __init__(self, x0: NavStates, fcfg: FilterConfig, coupling: str = "mid"):
+        """``coupling``: the attitude that resolves the cycle's specific force and biases in F,
+        ``"mid"`` (half-way through the cycle, the default) or ``"start"`` (the attitude at the start
+        of the cycle: wrong by half a cycle's string rotation; kept to show what that costs)."""
+        if coupling not in ("mid", "start"):
+            raise ValueError(f"coupling: {coupling!r} must be 'mid' or 'start'")
         self.x = x0.copy()
         self.P = np.diag(np.asarray(fcfg.p0, float) ** 2)
         self.cfg = fcfg
+        self.coupling = coupling
         self.t = 0.0
 
     def F(self, C):
@@ -393,7 +399,7 @@ class EKF:
         # turning 10 deg/s the attitude at the start of a 1 s cycle would resolve the mean specific
         # force (and the biases) about 5 deg off, i.e. ~0.5 m/s^2 of false horizontal force
         q_end = x.q[0]
-        q_mid = q_start + (q_end if q_start @ q_end >= 0 else -q_end)
+        q_mid = q_start + (q_end if q_start @ q_end >= 0 else -q_end) if self.coupling == "mid" else q_start
         C = _fast.dcm_batch((q_mid / np.linalg.norm(q_mid))[None, :])[0]
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))

@@ -236,8 +236,12 @@ def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
                              np.zeros((1, 3)), np.zeros((1, 3)))
 
 
-def run(scn: Scenario, filter_name="ukf", seed=None, progress=None) -> Result:
-    """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's."""
+def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None) -> Result:
+    """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
+
+    ``filter_options``: keyword arguments for the filter's constructor (e.g.
+    ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`).
+    """
     import time
 
     if filter_name not in ("ukf", "ekf"):
@@ -269,7 +273,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None) -> Result:
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
     timings["aiding and alignment"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter)
+    filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
     est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress)
     timings["filter"] = time.perf_counter() - t0

@@ -81,3 +81,15 @@ def test_short_run_is_accurate_and_reproducible(short_scenario, name):
     # the filter's own sigma is not wildly optimistic about position
     ratio = np.abs(a.errors[["lon_m", "lat_m"]].to_numpy()) / a.estimates.sigma[:, [0, 1]]
     assert np.quantile(ratio, 0.95) < 4
+
+
+def test_ekf_and_ukf_agree_on_the_short_run(short_scenario):
+    # two independent covariance propagations (sigma points through the mechanization, and the
+    # linearised error dynamics) on the same draws: the thesis found them close (Tables 5-7, 5-8)
+    from mwd import scenarios
+
+    u = scenarios.run(short_scenario, "ukf").rms
+    e = scenarios.run(short_scenario, "ekf").rms
+    np.testing.assert_allclose(e.to_numpy(), u.to_numpy(), rtol=0.05)
+    with pytest.raises(ValueError, match="coupling: 'end'"):
+        scenarios.run(short_scenario, "ekf", filter_options={"coupling": "end"})
