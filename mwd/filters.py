@@ -267,10 +267,14 @@ class Estimates:
 
 
 def _chol(P, t, what):
+    # LAPACK passes NaN through without complaint: a covariance with NaN is not positive definite either
     try:
-        return np.linalg.cholesky(P)
+        L = np.linalg.cholesky(P)
     except np.linalg.LinAlgError:
+        L = None
+    if L is None or not np.all(np.isfinite(L)):
         raise FilterDivergence(f"covariance not positive definite at t = {t:.2f} s after {what}") from None
+    return L
 
 
 class UKF:
@@ -359,12 +363,16 @@ class EKF:
 
     name = "ekf"
 
-    def __init__(self, x0: NavStates, fcfg: FilterConfig, coupling: str = "mid"):
+    def __init__(self, x0: NavStates, fcfg: FilterConfig, coupling: str = "mid", compiled: bool = True):
         """``coupling``: the attitude that resolves the cycle's specific force and biases in F,
         ``"mid"`` (half-way through the cycle, the default) or ``"start"`` (the attitude at the start
-        of the cycle: wrong by half a cycle's string rotation; kept to show what that costs)."""
+        of the cycle: wrong by half a cycle's string rotation; kept to show what that costs).
+        ``compiled``: :func:`run_filter` runs the whole loop in the compiled kernel of
+        :mod:`mwd._ekf` (the same filter, step for step); ``False`` runs this class's Python
+        :meth:`predict` and :meth:`update` at each epoch."""
         if coupling not in ("mid", "start"):
             raise ValueError(f"coupling: {coupling!r} must be 'mid' or 'start'")
+        self.compiled = bool(compiled)
         self.x = x0.copy()
         self.P = np.diag(np.asarray(fcfg.p0, float) ** 2)
         self.cfg = fcfg
@@ -447,6 +455,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     since the last epoch, then apply the updates of the epoch stacked into
     one measurement.
     """
+    if isinstance(filt, EKF) and filt.compiled:
+        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress)
     acfg = meas.config
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
@@ -474,3 +484,74 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         if progress is not None:
             progress(i + 1, n)
     return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts])
+
+
+def _epoch_tables(meas: Measurements, epochs):
+    """Per-epoch station-fix index and heading (with its bearing flag), as :func:`epoch_updates` picks them."""
+    cfg = meas.config
+    n = meas.t.size
+    fix = np.full(n, -1, np.int64)
+    for s in range(meas.station_epoch.size - 1, -1, -1):  # the first station of an epoch wins
+        if meas.station_epoch[s] >= 0:
+            fix[meas.station_epoch[s]] = s
+    fix[meas.outage] = -1
+    if cfg.heading_mode == "epoch":
+        head = np.asarray(meas.epoch_heading, float).copy()
+        bear = np.asarray(meas.epoch_heading_is_bearing, bool).copy()
+    else:
+        head = np.full(n, np.nan)
+        bear = np.zeros(n, bool)
+        for s in range(meas.heading_epoch.size - 1, -1, -1):
+            if meas.heading_epoch[s] >= 0:
+                head[meas.heading_epoch[s]] = meas.heading[s]
+                bear[meas.heading_epoch[s]] = meas.heading_is_bearing[s]
+    return fix[epochs], head[epochs], bear[epochs]
+
+
+#: epochs per call of the compiled EKF loop (the progress callback runs between calls)
+EKF_CHUNK = 2000
+
+
+def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
+    from . import _ekf
+
+    cfg = meas.config
+    fc = filt.cfg
+    epochs = np.nonzero(meas.k > k_start)[0]
+    n = epochs.size
+    fix, head, bear = _epoch_tables(meas, epochs)
+    dt_e = 1.0 / cfg.update_rate
+    vib2 = cfg.vibration_velocity**2
+    sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white / dt_e, 2e-3) ** 2 + vib2)
+    sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
+    qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
+    r0 = earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h)
+    Cen = earth.C_en(origin.lat, origin.lon)
+    out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
+           np.empty((n, N_STATES))]
+    counts = np.zeros(len(_ekf.KINDS), np.int64)
+    x = filt.x
+    drilling = (meas.mode == DRILLING)[epochs]
+    md_ok = ~meas.outage[epochs]
+    k_prev = k_start
+    for a in range(0, n, EKF_CHUNK):
+        b = min(a + EKF_CHUNK, n)
+        sl = slice(a, b)
+        j_bad, _stage = _ekf.ekf_run(
+            x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev),
+            meas.k[epochs[sl]].astype(np.int64), drilling[sl], md_ok[sl], meas.speed[epochs[sl]],
+            meas.md[epochs[sl]], meas.station_id[epochs[sl]].astype(np.int64), fix[sl], head[sl], bear[sl],
+            meas.station_md, meas.station_pos, meas.station_sigma, meas.station_inc, meas.station_azi,
+            cfg.velocity_form == "vector", bool(cfg.cupt_while_drilling), sig_long, sig_lat, cfg.zupt_sigma,
+            cfg.heading_sigma, cfg.md_sigma, cfg.position_floor, qdiag, _JAC_DELTAS, _JAC_STEP, r0, Cen,
+            filt.coupling == "mid", *(o[sl] for o in out), counts)
+        if j_bad >= 0:
+            j = epochs[a + j_bad]
+            names = "+".join(u.name for u in epoch_updates(meas, j, x, origin, cfg))
+            raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s after {names}")
+        k_prev = meas.k[epochs[b - 1]]
+        filt.t = meas.t[epochs[b - 1]]
+        if progress is not None:
+            progress(b, n)
+    names = {k: int(c) for k, c in zip(_ekf.KINDS, counts) if c}
+    return Estimates(meas.t[epochs], *out, [names])

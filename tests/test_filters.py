@@ -93,3 +93,37 @@ def test_ekf_and_ukf_agree_on_the_short_run(short_scenario):
     np.testing.assert_allclose(e.to_numpy(), u.to_numpy(), rtol=0.05)
     with pytest.raises(ValueError, match="coupling: 'end'"):
         scenarios.run(short_scenario, "ekf", filter_options={"coupling": "end"})
+
+
+@pytest.mark.parametrize("aiding", [{}, {"velocity_form": "magnitude", "heading_mode": "station"},
+                                    {"cupt_while_drilling": False, "outages": ((700.0, 760.0), (1500.0, 1560.0))}])
+def test_compiled_ekf_is_the_python_ekf(short_scenario, aiding):
+    # the compiled loop of mwd._ekf against filters.EKF's own predict/update, on the same draws
+    from dataclasses import replace
+
+    from mwd import scenarios
+
+    scn = replace(short_scenario, aiding=replace(short_scenario.aiding, **aiding))
+    for coupling in ("mid", "start"):
+        a = scenarios.run(scn, "ekf", filter_options={"coupling": coupling})
+        b = scenarios.run(scn, "ekf", filter_options={"coupling": coupling, "compiled": False})
+        assert a.estimates.updates == b.estimates.updates
+        np.testing.assert_allclose(a.estimates.pos[:, :2], b.estimates.pos[:, :2], rtol=0, atol=1e-11)  # rad (0.06 mm: rounding over thousands of epochs)
+        np.testing.assert_allclose(a.estimates.pos[:, 2], b.estimates.pos[:, 2], rtol=0, atol=1e-5)  # m
+        np.testing.assert_allclose(a.estimates.q, b.estimates.q, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a.estimates.sigma, b.estimates.sigma, rtol=1e-5)
+
+
+def test_compiled_ekf_reports_divergence_with_time_and_update(short_scenario):
+    from dataclasses import replace
+
+    from mwd import scenarios
+
+    # a NaN in the initial covariance: the first update's innovation covariance is not positive
+    # definite, and the filter says so with the time and the update instead of carrying NaN along
+    scn = replace(short_scenario, filter=replace(short_scenario.filter, p0=(float("nan"),) + (0.1,) * 14))
+    for options in ({"compiled": True}, {"compiled": False}):
+        with pytest.raises(filters.FilterDivergence, match=r"not positive definite at t = 61\.00 s after zupt"):
+            scenarios.run(scn, "ekf", filter_options=options)
+    with pytest.raises(filters.FilterDivergence, match=r"not positive definite at t = 60\.00 s after initialisation"):
+        scenarios.run(scn, "ukf")
