@@ -63,7 +63,7 @@ def _ratio_factor(b):
     return 2.0 / b * math.tan(0.5 * b)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def arc_eval(s, k, md, t_st, beta, pos_st, azi_st):
     """Minimum-curvature arc state at depths ``s`` on courses ``k`` (thesis eqs. 3.12-3.13).
 
@@ -81,7 +81,7 @@ def arc_eval(s, k, md, t_st, beta, pos_st, azi_st):
     inc = np.empty(n)
     azi = np.empty(n)
     two_pi = 2.0 * math.pi
-    for i in range(n):
+    for i in prange(n):  # samples are independent
         j = k[i]
         d = md[j + 1] - md[j]
         lam = (s[i] - md[j]) / d
@@ -116,7 +116,7 @@ def arc_eval(s, k, md, t_st, beta, pos_st, azi_st):
     return t, dt, pos, inc, azi
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def reference_kernel(t_nev, pos_nev, inc, azi, tf, md_rate, lat0, lon0, h0, r0, C_en0):
     """Geodetic position, local-ENU velocity and attitude quaternion for each sample.
 
@@ -131,11 +131,24 @@ def reference_kernel(t_nev, pos_nev, inc, azi, tf, md_rate, lat0, lon0, h0, r0, 
     h = np.empty(n)
     v_n = np.empty((n, 3))
     q = np.empty((n, 4))
+    n_chunks = (n + _CHUNK - 1) // _CHUNK
+    for c in prange(n_chunks):  # samples are independent; scratch matrices per chunk
+        _reference_chunk(c * _CHUNK, min(n, (c + 1) * _CHUNK), t_nev, pos_nev, inc, azi, tf, md_rate, r0, C_en0,
+                         lat, lon, h, v_n, q)
+    return lat, lon, h, v_n, q
+
+
+#: samples per task of the parallel per-sample kernels
+_CHUNK = 16384
+
+
+@njit(cache=True)
+def _reference_chunk(i0, i1, t_nev, pos_nev, inc, azi, tf, md_rate, r0, C_en0, lat, lon, h, v_n, q):
     Cb0 = np.empty((3, 3))
     R = np.empty((3, 3))
     Cb = np.empty((3, 3))
     Ce = np.empty((3, 3))
-    for i in range(n):
+    for i in range(i0, i1):
         si, ci = math.sin(inc[i]), math.cos(inc[i])
         sa, ca = math.sin(azi[i]), math.cos(azi[i])
         st, ct = math.sin(tf[i]), math.cos(tf[i])
@@ -178,7 +191,6 @@ def reference_kernel(t_nev, pos_nev, inc, azi, tf, md_rate, lat0, lon0, h0, r0, 
             for b in range(3):
                 Cb[a, b] = R[a, 0] * Cb0[0, b] + R[a, 1] * Cb0[1, b] + R[a, 2] * Cb0[2, b]
         quat_from_C3(Cb, q[i])
-    return lat, lon, h, v_n, q
 
 
 # --------------------------------------------------------------------------
@@ -538,6 +550,19 @@ def dcm_batch(q):
 
 
 @njit(cache=True)
+def nav_to_body(q, x):
+    """``C_nb x_i`` for attitudes ``q`` (n, 4) and navigation-frame vectors ``x`` (n, 3)."""
+    n = q.shape[0]
+    out = np.empty((n, 3))
+    C = np.empty((3, 3))
+    for i in range(n):
+        dcm(q[i], C)
+        for a in range(3):
+            out[i, a] = C[0, a] * x[i, 0] + C[1, a] * x[i, 1] + C[2, a] * x[i, 2]
+    return out
+
+
+@njit(cache=True)
 def tool_angles_batch(q):
     """Inclination, azimuth and gravity toolface of states ``q`` (m, 4), rules of :mod:`mwd.attitude`."""
     m = q.shape[0]
@@ -563,3 +588,44 @@ def tool_angles_batch(q):
         azi[i] = a % two_pi
         tf[i] = math.atan2(num, den) % two_pi
     return inc, azi, tf
+
+
+# --------------------------------------------------------------------------
+# sensor errors: one pass over the samples of a triad
+# --------------------------------------------------------------------------
+
+@njit(cache=True, parallel=True)
+def triad_compose(u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias, v_signs, extra, noise,
+                  noise_scale, vib_noise, limit, dt):
+    """Measured increments of one triad from its mean rates ``u`` (n, 3) (see :mod:`mwd.sensors`).
+
+    Per sample: scale factor with asymmetry, misalignment ``M u``, biases
+    (constant, temperature ``(temp . [T, T^2, dT/dt]) * t_signs``,
+    g-sensitivity ``g_sens f``, vibration ``vib_bias V v_signs``, and the
+    precomputed ``extra`` (n, 3) or (0, 3)), white noise ``noise_scale (1 +
+    vib_noise V) noise`` (``noise`` (n, 3) or (0, 3)), clipping at
+    ``limit``, times ``dt``.
+    """
+    n = u.shape[0]
+    out = np.empty((n, 3))
+    has_extra = extra.shape[0] == n
+    has_noise = noise.shape[0] == n
+    for i in prange(n):
+        tb = temp[0] * T[i] + temp[1] * T[i] * T[i] + temp[2] * Tdot[i]
+        sc = noise_scale * (1.0 + vib_noise * V[i])
+        for c in range(3):
+            x = u[i, c]
+            sg = 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+            y = x * (1.0 + s[c] + a[c] * sg)
+            y += M[c, 0] * u[i, 0] + M[c, 1] * u[i, 1] + M[c, 2] * u[i, 2]
+            y += b0[c] + tb * t_signs[c] + g_sens * f[i, c] + vib_bias * V[i] * v_signs[c]
+            if has_extra:
+                y += extra[i, c]
+            if has_noise:
+                y += sc * noise[i, c]
+            if y > limit:
+                y = limit
+            elif y < -limit:
+                y = -limit
+            out[i, c] = y * dt
+    return out

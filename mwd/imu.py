@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from . import attitude, earth, magnetics
-from ._fast import inverse_mechanization
+from ._fast import inverse_mechanization, nav_to_body
 from .kinematics import DrillingSchedule, Reference, motion_profile
 from .survey import Survey
 
@@ -90,13 +90,12 @@ def ideal_magnetometer(ref: Reference, date, md_step: float = 100.0) -> np.ndarr
     """
     md_knots = np.unique(np.append(np.arange(ref.md[0], ref.md[-1], md_step), ref.md[-1]))
     k = np.clip(np.searchsorted(ref.md, md_knots), 0, len(ref) - 1)
-    b_knots = np.array([earth.enu_from_nev(magnetics.igrf_field(ref.lat[i], ref.lon[i], ref.h[i], date).b_nev)
-                        for i in k])
+    b_knots = earth.enu_from_nev(magnetics.igrf_nev(ref.lat[k], ref.lon[k], ref.h[k], date))
     if md_knots.size == 1:
         b_n = np.repeat(b_knots, len(ref), axis=0)
     else:
         b_n = np.column_stack([np.interp(ref.md, ref.md[k], b_knots[:, j]) for j in range(3)])
-    return np.einsum("nji,nj->ni", ref.C_bn(), b_n)
+    return nav_to_body(ref.q_bn, b_n)
 
 
 def _planar_arcs(survey_m: Survey):

@@ -120,6 +120,31 @@ def igrf_field(lat, lon, h, date) -> MagneticField:
     return MagneticField.from_nev([float(np.ravel(Bn)[0]), float(np.ravel(Be)[0]), -float(np.ravel(Bu)[0])])
 
 
+def igrf_nev(lat, lon, h, date) -> np.ndarray:
+    """IGRF-14 field (nT) as North, East, Vertical-down at arrays of positions (rad, rad, m), ``(n, 3)``.
+
+    One evaluation for all positions (the model file is read once); the same
+    values as :func:`igrf_field` point by point, and the same checks.
+    """
+    import ppigrf
+
+    d = parse_date(date)
+    lat_deg = np.rad2deg(np.atleast_1d(np.asarray(lat, dtype=float)))
+    lon_deg = np.rad2deg(np.atleast_1d(np.asarray(lon, dtype=float)))
+    h = np.atleast_1d(np.asarray(h, dtype=float))
+    bad = ~(np.isfinite(lat_deg) & (np.abs(lat_deg) <= 90))
+    if bad.any():
+        raise ValueError(f"lat: {float(lat_deg[bad][0])!r} deg is outside [-90, 90]")
+    bad = ~(np.isfinite(lon_deg) & (np.abs(lon_deg) <= 360))
+    if bad.any():
+        raise ValueError(f"lon: {float(lon_deg[bad][0])!r} deg is outside [-360, 360]")
+    bad = ~(np.isfinite(h) & (h > -1e4) & (h < 1e7))
+    if bad.any():
+        raise ValueError(f"height_m: {float(h[bad][0])!r} is not a height between -10 km and 10,000 km")
+    Be, Bn, Bu = ppigrf.igrf(lon_deg, lat_deg, h / 1000.0, _dt.datetime(d.year, d.month, d.day))
+    return np.column_stack([np.ravel(Bn), np.ravel(Be), -np.ravel(Bu)])
+
+
 def field_at(location: SurfaceLocation, date) -> MagneticField:
     """IGRF-14 field at a :class:`~mwd.earth.SurfaceLocation`."""
     return igrf_field(location.lat, location.lon, location.h, date)

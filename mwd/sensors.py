@@ -54,6 +54,7 @@ import numpy as np
 import yaml
 from scipy import signal
 
+from . import _fast
 from .imu import IMUData
 from .kinematics import DRILLING, Reference
 from .units import DEG, G0, HOUR
@@ -402,45 +403,56 @@ def _streams(seed):
 
 
 def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_felt, t_mid, shocks, consts, tag):
-    """Add one triad's errors to mean rates ``u`` (n, 3), in place order of TERMS."""
-    out = u
+    """One triad's errors on mean rates ``u`` (n, 3), in the order of TERMS; returns the increments.
+
+    The random draws are made here, each term from its own stream; the
+    per-sample arithmetic runs in one compiled pass (:func:`mwd._fast.triad_compose`).
+    """
+    zero3 = np.zeros(3)
+    s = a = zero3
     if on("scale_factor") and (p.scale_factor or p.sf_asymmetry):
         r = rng_of("scale_factor")
         s = r.normal(0.0, p.scale_factor, 3)
         a = r.normal(0.0, p.sf_asymmetry, 3)
         consts[f"{tag}_scale_factor"], consts[f"{tag}_sf_asymmetry"] = s, a
-        out = out * (1.0 + s + a * np.sign(out))
+    M = np.zeros((3, 3))
     if on("misalignment") and p.misalignment:
         M = rng_of("misalignment").normal(0.0, p.misalignment, (3, 3))
         np.fill_diagonal(M, 0.0)
         consts[f"{tag}_misalignment"] = M
-        out = out + u @ M.T
-    bias = np.zeros((n, 3))
+    b0 = zero3
     if on("bias") and p.bias:
         b0 = rng_of("bias").normal(0.0, p.bias, 3)
         consts[f"{tag}_bias"] = b0
-        bias += b0
+    extra = None  # time-varying biases that are not a function of the sample's own inputs
+
+    def add(x):
+        nonlocal extra
+        extra = x if extra is None else extra + x
+
     if on("bias_instability") and p.bias_instability:
         sigma = p.bias_instability / GM_ADEV_PEAK
-        a = math.exp(-dt / p.bias_correlation_time)
-        w = rng_of("bias_instability").normal(0.0, sigma * math.sqrt(1 - a * a), (n, 3))
+        c = math.exp(-dt / p.bias_correlation_time)
+        w = rng_of("bias_instability").normal(0.0, sigma * math.sqrt(1 - c * c), (n, 3))
         w[0] = rng_of("bias_instability").normal(0.0, sigma, 3)  # start in steady state
-        bias += signal.lfilter([1.0], [1.0, -a], w, axis=0)
+        add(signal.lfilter([1.0], [1.0, -c], w, axis=0))
     if on("random_walk") and p.random_walk:
-        bias += np.cumsum(rng_of("random_walk").normal(0.0, p.random_walk * math.sqrt(dt), (n, 3)), axis=0)
+        add(np.cumsum(rng_of("random_walk").normal(0.0, p.random_walk * math.sqrt(dt), (n, 3)), axis=0))
+    temp = np.zeros(3)
+    t_signs = zero3
     if on("temperature") and (p.temp_linear or p.temp_quadratic or p.temp_rate):
-        signs = rng_of("temperature").choice([-1.0, 1.0], 3)
-        consts[f"{tag}_temperature_signs"] = signs
-        # eqs. 4.6-4.7 with the temperature taken from the calibration temperature
-        bias += (p.temp_linear * T + p.temp_quadratic * T * T + p.temp_rate * Tdot)[:, None] * signs
-    if is_gyro and on("g_sensitivity") and p.g_sensitivity:
-        bias += p.g_sensitivity * f_felt  # eq. 4.8, each gyro from the specific force along its axis
+        t_signs = rng_of("temperature").choice([-1.0, 1.0], 3)
+        consts[f"{tag}_temperature_signs"] = t_signs
+        temp = np.array([p.temp_linear, p.temp_quadratic, p.temp_rate])  # eqs. 4.6-4.7, from the calibration T
+    g_sens = p.g_sensitivity if (is_gyro and on("g_sensitivity")) else 0.0  # eq. 4.8
+    vib_bias, v_signs = 0.0, zero3
     if is_gyro and on("vibration") and p.vibration_bias:
-        signs = rng_of("vibration").choice([-1.0, 1.0], 3)
-        consts[f"{tag}_vibration_signs"] = signs
-        bias += (p.vibration_bias * V)[:, None] * signs  # eq. 4.9
+        v_signs = rng_of("vibration").choice([-1.0, 1.0], 3)
+        consts[f"{tag}_vibration_signs"] = v_signs
+        vib_bias = p.vibration_bias  # eq. 4.9
     if on("shock") and p.shock_bias and shocks:
         r = rng_of("shock")
+        shock = np.zeros((n, 3))
         for t0, peak in _shock_events(shocks):
             k0 = np.searchsorted(t_mid, t0)
             if k0 >= n:
@@ -448,16 +460,20 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
             step = r.normal(0.0, p.shock_bias * peak, 3)
             k1 = min(n, k0 + int(40 * p.shock_time_constant / dt) + 1)  # e^-40: nothing left after
             tau = t_mid[k0:k1] - t_mid[k0]
-            bias[k0:k1] += step * np.exp(-tau / p.shock_time_constant)[:, None]
-    out = out + bias
+            shock[k0:k1] += step * np.exp(-tau / p.shock_time_constant)[:, None]
+        add(shock)
+    noise, noise_scale, vib_noise = None, 0.0, 0.0
     if on("noise") and p.white_noise:
-        scale = p.white_noise / math.sqrt(dt)
+        noise_scale = p.white_noise / math.sqrt(dt)
         if is_gyro and on("vibration") and p.vibration_noise:
-            scale = scale * (1.0 + p.vibration_noise * V)[:, None]  # eq. 4.10
-        out = out + scale * rng_of("noise").normal(0.0, 1.0, (n, 3))
-    if on("saturation") and p.range:
-        out = np.clip(out, -p.range, p.range)
-    incr = out * dt
+            vib_noise = p.vibration_noise  # eq. 4.10
+        noise = rng_of("noise").normal(0.0, 1.0, (n, 3))
+    rng_limit = p.range if (on("saturation") and p.range) else math.inf
+    empty = np.zeros((0, 3))
+    incr = _fast.triad_compose(np.ascontiguousarray(u), np.ascontiguousarray(f_felt), T, Tdot, V, s, a, M, b0,
+                               temp, t_signs, g_sens, vib_bias, v_signs,
+                               empty if extra is None else extra, empty if noise is None else noise,
+                               noise_scale, vib_noise, rng_limit, dt)
     if on("quantization") and p.quantization:
         cum = np.cumsum(incr, axis=0)
         q = np.round(cum / p.quantization) * p.quantization

@@ -112,3 +112,15 @@ def test_axial_interference_first_order():
     e = mag.azimuth_error_from_axial_interference(60 * DEG, 90 * DEG, field, 300.0)
     assert -e / DEG == pytest.approx(np.degrees(300 * np.sin(60 * DEG) / field.horizontal), rel=0.05)
     assert 0.85 < -e / DEG < 1.0
+
+
+def test_igrf_nev_is_igrf_field_point_by_point():
+    lat = np.deg2rad([51.2123, 51.21, -33.9, 0.0])
+    lon = np.deg2rad([-114.0248, -114.03, 18.4, 179.0])
+    h = np.array([1119.0, 600.0, 10.0, -50.0])
+    batch = mag.igrf_nev(lat, lon, h, "2018-01-01")
+    for i in range(lat.size):
+        np.testing.assert_allclose(batch[i], mag.igrf_field(lat[i], lon[i], h[i], "2018-01-01").b_nev,
+                                   rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="lat: 95"):
+        mag.igrf_nev(np.deg2rad([10.0, 95.0]), lon[:2], h[:2], "2018-01-01")
