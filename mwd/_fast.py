@@ -550,6 +550,25 @@ def dcm_batch(q):
 
 
 @njit(cache=True)
+def local_nev_batch(pos, r0, Cen):
+    """North, East, TVD (m, 3) of geodetic positions ``pos`` (m, 3) about an origin with ECEF position
+    ``r0`` and ECEF-to-ENU rotation ``Cen`` (:func:`mwd.earth.local_from_geodetic`)."""
+    m = pos.shape[0]
+    out = np.empty((m, 3))
+    for i in range(m):
+        lat, lon, h = pos[i, 0], pos[i, 1], pos[i, 2]
+        _, RN = radii(lat)
+        cl = math.cos(lat)
+        x = (RN + h) * cl * math.cos(lon) - r0[0]
+        y = (RN + h) * cl * math.sin(lon) - r0[1]
+        z = ((1.0 - _E2) * RN + h) * math.sin(lat) - r0[2]
+        out[i, 0] = Cen[1, 0] * x + Cen[1, 1] * y + Cen[1, 2] * z
+        out[i, 1] = Cen[0, 0] * x + Cen[0, 1] * y + Cen[0, 2] * z
+        out[i, 2] = -(Cen[2, 0] * x + Cen[2, 1] * y + Cen[2, 2] * z)
+    return out
+
+
+@njit(cache=True)
 def nav_to_body(q, x):
     """``C_nb x_i`` for attitudes ``q`` (n, 4) and navigation-frame vectors ``x`` (n, 3)."""
     n = q.shape[0]

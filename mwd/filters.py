@@ -35,6 +35,7 @@ silently repaired.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -147,9 +148,15 @@ def h_velocity_nav(X):
     return X.v.copy()
 
 
+@functools.lru_cache(maxsize=8)
+def _origin_frame(origin):
+    return earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h), earth.C_en(origin.lat, origin.lon)
+
+
 def h_position(X, origin):
-    """North, East, TVD about the surface location (m, 3)."""
-    return earth.local_from_geodetic(X.pos[:, 0], X.pos[:, 1], X.pos[:, 2], origin)
+    """North, East, TVD about the surface location (m, 3): :func:`mwd.earth.local_from_geodetic`, compiled."""
+    r0, Cen = _origin_frame(origin)
+    return _fast.local_nev_batch(np.ascontiguousarray(X.pos), r0, Cen)
 
 
 def h_heading(X, bearing):
@@ -291,11 +298,19 @@ class UKF:
         self.points = MerweScaledSigmaPoints(N_STATES, alpha=fcfg.alpha, beta=fcfg.beta, kappa=fcfg.kappa,
                                              sqrt_method=lambda P: _chol(P, self.t, self.last).T)
         self.Wm, self.Wc = self.points.Wm, self.points.Wc
+        self._lambda = fcfg.alpha**2 * (N_STATES + fcfg.kappa) - N_STATES
         self.t = 0.0
         self.last = "initialisation"
 
     def _sigma(self):
-        d = self.points.sigma_points(np.zeros(N_STATES), self.P)
+        # filterpy's MerweScaledSigmaPoints.sigma_points about a zero error, written out:
+        # rows 0, +U_k, -U_k with U the upper Cholesky factor of (lambda + n) P
+        n = N_STATES
+        U = _chol((self._lambda + n) * self.P, self.t, self.last).T
+        d = np.empty((2 * n + 1, n))
+        d[0] = 0.0
+        d[1:n + 1] = U
+        d[n + 1:] = -U
         return d, boxplus(self.x, d)
 
     def _mean_cov(self, X):

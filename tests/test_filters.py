@@ -127,3 +127,31 @@ def test_compiled_ekf_reports_divergence_with_time_and_update(short_scenario):
             scenarios.run(scn, "ekf", filter_options=options)
     with pytest.raises(filters.FilterDivergence, match=r"not positive definite at t = 60\.00 s after initialisation"):
         scenarios.run(scn, "ukf")
+
+
+def test_ukf_sigma_points_are_filterpys(short_scenario):
+    from filterpy.kalman import MerweScaledSigmaPoints
+
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(15, 15))
+    P = A @ A.T + 15 * np.eye(15)
+    x0 = filters.NavStates(np.array([[1.0, 0, 0, 0]]), np.zeros((1, 3)), np.array([[0.9, -2.0, 1000.0]]),
+                           np.zeros((1, 3)), np.zeros((1, 3)))
+    for alpha, kappa in ((0.5, 0.0), (1e-3, 3.0 - 15)):
+        cfg = filters.FilterConfig(alpha=alpha, kappa=kappa)
+        f = filters.UKF(x0, cfg)
+        f.P = P
+        d, _ = f._sigma()
+        ref = MerweScaledSigmaPoints(15, alpha=alpha, beta=2.0, kappa=kappa,
+                                     sqrt_method=lambda M: np.linalg.cholesky(M).T).sigma_points(np.zeros(15), P)
+        np.testing.assert_allclose(d, ref, rtol=0, atol=1e-12)
+
+
+def test_compiled_local_coordinates_are_earths(site):
+    from mwd import _fast, earth
+
+    pos = np.array([[site.lat, site.lon, site.h], [site.lat - 1e-4, site.lon + 2e-4, site.h - 600.0],
+                    [site.lat + 0.01, site.lon - 0.02, -50.0]])
+    X = filters.NavStates(np.zeros((3, 4)), np.zeros((3, 3)), pos, np.zeros((3, 3)), np.zeros((3, 3)))
+    np.testing.assert_allclose(filters.h_position(X, site),
+                               earth.local_from_geodetic(pos[:, 0], pos[:, 1], pos[:, 2], site), rtol=0, atol=1e-9)
