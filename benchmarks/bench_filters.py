@@ -1,12 +1,13 @@
 """Speed and memory of the Case 1 filter runs, and the package's UKF against a naive filterpy UKF.
 
 Case 1 (data/scenarios/case1.yaml): the Table 5-4 S-well at 0.1 m/s, 100 Hz,
-all external updates; about 1.7 million IMU samples. Targets (issue 3):
+all external updates; about 1.7 million IMU samples. Targets (issue 5):
 
 1. end to end (generation, sensor errors, aiding and alignment, filter)
    <= 15 s with the UKF and <= 3 s with the EKF. One warm-up run of the UKF
-   (numba compiles or loads its cache on first use; it also warms every
-   kernel the EKF calls), then the best of two runs of each filter.
+   (numba compiles or loads its cache on first use), then the best of two
+   runs of each filter (the first EKF run loads the compiled EKF loop of
+   ``mwd._ekf``; the best of two leaves that out).
 2. the package's UKF at least 100x faster than filterpy's
    ``UnscentedKalmanFilter`` written the naive way - ``fx`` called once per
    sigma point per IMU sample through the package's single-state
