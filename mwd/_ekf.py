@@ -14,8 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._fast import _propagate_state, _ratio_factor, boxplus_kernel, dcm, gravity, nav_rates, radii
-from .earth import E2 as _E2
+from ._fast import _propagate_state, _ratio_factor, boxplus_kernel, dcm, gravity, local_nev, nav_rates, radii
+from ._fast import tool_angles as _inc_azi_tf
 
 #: update kinds, in the order :func:`mwd.filters.epoch_updates` stacks them
 KINDS = ("velocity", "cupt", "zupt", "station", "heading")
@@ -33,38 +33,6 @@ def _dogleg(i1, a1, i2, a2):
     s = math.sin(0.5 * (i2 - i1)) ** 2 + math.sin(i1) * math.sin(i2) * math.sin(0.5 * (a2 - a1)) ** 2
     s = min(max(s, 0.0), 1.0)
     return 2.0 * math.asin(math.sqrt(s))
-
-
-@njit(cache=True, inline="always")
-def _inc_azi_tf(q, C):
-    """Inclination, azimuth and gravity toolface of ``q`` (the rules of :func:`mwd._fast.tool_angles_batch`)."""
-    dcm(q, C)
-    tN, tE, tV = C[1, 1], C[0, 1], -C[2, 1]
-    zN, zE, zV = C[1, 2], C[0, 2], -C[2, 2]
-    xN, xE, xV = C[1, 0], C[0, 0], -C[2, 0]
-    horiz = math.hypot(tN, tE)
-    inc = math.atan2(horiz, tV)
-    a = 0.0 if horiz < 1e-12 else math.atan2(tE, tN)
-    ci, si, ca, sa = math.cos(inc), math.sin(inc), math.cos(a), math.sin(a)
-    hN, hE, hV = ci * ca, ci * sa, -si
-    rN, rE = -sa, ca
-    num = (zN * rN + zE * rE) - (xN * hN + xE * hE + xV * hV)
-    den = (zN * hN + zE * hE + zV * hV) + (xN * rN + xE * rE)
-    return inc, a % _TWO_PI, math.atan2(num, den) % _TWO_PI
-
-
-@njit(cache=True, inline="always")
-def _local(lat, lon, h, r0, Cen, out):
-    """North, East, TVD about the origin (ECEF ``r0``, rotation ``Cen``), as :func:`mwd.earth.local_from_geodetic`."""
-    _, RN = radii(lat)
-    cl = math.cos(lat)
-    x = (RN + h) * cl * math.cos(lon) - r0[0]
-    y = (RN + h) * cl * math.sin(lon) - r0[1]
-    z = ((1.0 - _E2) * RN + h) * math.sin(lat) - r0[2]
-    e = Cen[0, 0] * x + Cen[0, 1] * y + Cen[0, 2] * z
-    n = Cen[1, 0] * x + Cen[1, 1] * y + Cen[1, 2] * z
-    u = Cen[2, 0] * x + Cen[2, 1] * y + Cen[2, 2] * z
-    out[0], out[1], out[2] = n, e, -u
 
 
 @njit(cache=True)
@@ -104,7 +72,7 @@ def _eval(kinds, nrow, bearing, qX, vX, pX, i, r0, Cen, aux, Zi, C, tmp):
             for a in range(3):
                 Zi[r + a] = vX[i, a]
         elif kind == _STATION:
-            _local(pX[i, 0], pX[i, 1], pX[i, 2], r0, Cen, tmp)
+            local_nev(pX[i, 0], pX[i, 1], pX[i, 2], r0, Cen, tmp)
             for a in range(3):
                 Zi[r + a] = tmp[a]
         elif kind == _HEADING:
@@ -115,7 +83,7 @@ def _eval(kinds, nrow, bearing, qX, vX, pX, i, r0, Cen, aux, Zi, C, tmp):
             inc, azi, tf = _inc_azi_tf(qX[i], C)
             b = _dogleg(inc1, azi1, inc, azi)
             f = 0.5 * d_md * _ratio_factor(b)
-            _local(pX[i, 0], pX[i, 1], pX[i, 2], r0, Cen, tmp)
+            local_nev(pX[i, 0], pX[i, 1], pX[i, 2], r0, Cen, tmp)
             t2 = (math.sin(inc) * math.cos(azi), math.sin(inc) * math.sin(azi), math.cos(inc))
             for a in range(3):
                 Zi[r + a] = tmp[a] - (aux[3 + a] + f * (aux[6 + a] + t2[a]))

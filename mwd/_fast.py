@@ -549,22 +549,27 @@ def dcm_batch(q):
     return C
 
 
+@njit(cache=True, inline="always")
+def local_nev(lat, lon, h, r0, Cen, out):
+    """North, East, TVD (m) into ``out`` of one geodetic position about an origin with ECEF position
+    ``r0`` and ECEF-to-ENU rotation ``Cen`` (:func:`mwd.earth.local_from_geodetic`)."""
+    _, RN = radii(lat)
+    cl = math.cos(lat)
+    x = (RN + h) * cl * math.cos(lon) - r0[0]
+    y = (RN + h) * cl * math.sin(lon) - r0[1]
+    z = ((1.0 - _E2) * RN + h) * math.sin(lat) - r0[2]
+    out[0] = Cen[1, 0] * x + Cen[1, 1] * y + Cen[1, 2] * z
+    out[1] = Cen[0, 0] * x + Cen[0, 1] * y + Cen[0, 2] * z
+    out[2] = -(Cen[2, 0] * x + Cen[2, 1] * y + Cen[2, 2] * z)
+
+
 @njit(cache=True)
 def local_nev_batch(pos, r0, Cen):
-    """North, East, TVD (m, 3) of geodetic positions ``pos`` (m, 3) about an origin with ECEF position
-    ``r0`` and ECEF-to-ENU rotation ``Cen`` (:func:`mwd.earth.local_from_geodetic`)."""
+    """:func:`local_nev` of positions ``pos`` (m, 3) (latitude, longitude, height)."""
     m = pos.shape[0]
     out = np.empty((m, 3))
     for i in range(m):
-        lat, lon, h = pos[i, 0], pos[i, 1], pos[i, 2]
-        _, RN = radii(lat)
-        cl = math.cos(lat)
-        x = (RN + h) * cl * math.cos(lon) - r0[0]
-        y = (RN + h) * cl * math.sin(lon) - r0[1]
-        z = ((1.0 - _E2) * RN + h) * math.sin(lat) - r0[2]
-        out[i, 0] = Cen[1, 0] * x + Cen[1, 1] * y + Cen[1, 2] * z
-        out[i, 1] = Cen[0, 0] * x + Cen[0, 1] * y + Cen[0, 2] * z
-        out[i, 2] = -(Cen[2, 0] * x + Cen[2, 1] * y + Cen[2, 2] * z)
+        local_nev(pos[i, 0], pos[i, 1], pos[i, 2], r0, Cen, out[i])
     return out
 
 
@@ -581,6 +586,27 @@ def nav_to_body(q, x):
     return out
 
 
+@njit(cache=True, inline="always")
+def tool_angles(q, C):
+    """Inclination, azimuth and gravity toolface of one attitude ``q`` (``C`` is scratch), rules of
+    :mod:`mwd.attitude`."""
+    dcm(q, C)
+    # NEV components of the body axes: N = row 1 (ENU), E = row 0, V = -row 2
+    tN, tE, tV = C[1, 1], C[0, 1], -C[2, 1]
+    zN, zE, zV = C[1, 2], C[0, 2], -C[2, 2]
+    xN, xE, xV = C[1, 0], C[0, 0], -C[2, 0]
+    horiz = math.hypot(tN, tE)
+    inc = math.atan2(horiz, tV)
+    a = 0.0 if horiz < 1e-12 else math.atan2(tE, tN)
+    ci, si, ca, sa = math.cos(inc), math.sin(inc), math.cos(a), math.sin(a)
+    hN, hE, hV = ci * ca, ci * sa, -si
+    rN, rE = -sa, ca
+    num = (zN * rN + zE * rE) - (xN * hN + xE * hE + xV * hV)
+    den = (zN * hN + zE * hE + zV * hV) + (xN * rN + xE * rE)
+    two_pi = 2.0 * math.pi
+    return inc, a % two_pi, math.atan2(num, den) % two_pi
+
+
 @njit(cache=True)
 def tool_angles_batch(q):
     """Inclination, azimuth and gravity toolface of states ``q`` (m, 4), rules of :mod:`mwd.attitude`."""
@@ -589,23 +615,8 @@ def tool_angles_batch(q):
     azi = np.empty(m)
     tf = np.empty(m)
     C = np.empty((3, 3))
-    two_pi = 2.0 * math.pi
     for i in range(m):
-        dcm(q[i], C)
-        # NEV components of the body axes: N = row 1 (ENU), E = row 0, V = -row 2
-        tN, tE, tV = C[1, 1], C[0, 1], -C[2, 1]
-        zN, zE, zV = C[1, 2], C[0, 2], -C[2, 2]
-        xN, xE, xV = C[1, 0], C[0, 0], -C[2, 0]
-        horiz = math.hypot(tN, tE)
-        inc[i] = math.atan2(horiz, tV)
-        a = 0.0 if horiz < 1e-12 else math.atan2(tE, tN)
-        ci, si, ca, sa = math.cos(inc[i]), math.sin(inc[i]), math.cos(a), math.sin(a)
-        hN, hE, hV = ci * ca, ci * sa, -si
-        rN, rE = -sa, ca
-        num = (zN * rN + zE * rE) - (xN * hN + xE * hE + xV * hV)
-        den = (zN * hN + zE * hE + zV * hV) + (xN * rN + xE * rE)
-        azi[i] = a % two_pi
-        tf[i] = math.atan2(num, den) % two_pi
+        inc[i], azi[i], tf[i] = tool_angles(q[i], C)
     return inc, azi, tf
 
 
