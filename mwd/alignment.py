@@ -22,6 +22,11 @@ vectors fix a rotation. This module offers
   toolface turned by 180 deg between them (thesis §5.2.3; Lee et al. 1993),
   which separates the constant biases of the transverse axes from the
   Earth's rate and gravity;
+* :func:`fine_alignment`: a Kalman filter on zero-velocity updates at rest
+  (the package's 15-state error-state EKF, :class:`mwd.filters.EKF`) that
+  refines a coarse attitude - the tilt to the level the accelerometer biases
+  allow, the heading only as far as the gyros can see the Earth's rate -
+  optionally with a magnetometer heading update;
 * :func:`gyrocompass_heading_error`: how far off north a gyrocompass is for
   a given horizontal gyro bias, angle random walk and averaging time.
 
@@ -66,7 +71,7 @@ from .units import G0
 __all__ = [
     "leveling", "coarse_alignment", "coarse_alignment_accuracy", "magnetic_alignment", "two_position_alignment",
     "gyrocompass_heading_error", "attitude_error", "CoarseAlignmentErrors", "TwoPositionResult",
-    "GyrocompassHeadingError",
+    "GyrocompassHeadingError", "fine_alignment", "FineAlignmentResult",
 ]
 
 
@@ -569,3 +574,117 @@ def gyrocompass_heading_error(gyro_bias, arw, averaging_time, lat):
         raise ValueError(f"lat: {lat!r} rad must be strictly between -pi/2 and pi/2")
     w_h = earth.OMEGA_IE * np.cos(lat)
     return GyrocompassHeadingError(-np.arctan2(eps, w_h), arw / (np.sqrt(T) * w_h))
+
+
+# --------------------------------------------------------------------------
+# fine alignment: a Kalman filter on ZUPT
+# --------------------------------------------------------------------------
+
+@dataclass
+class FineAlignmentResult:
+    """Output of :func:`fine_alignment`, one row per filter epoch.
+
+    ``t`` (m,) seconds from the start; ``C_bn`` (m, 3, 3) the estimated
+    attitude; ``sigma_att`` (m, 3) the filter's standard deviation of the
+    attitude error (rad, ENU; the heading's is the up component);
+    ``gyro_bias``, ``accel_bias`` (m, 3) the estimated biases (rad/s, m/s^2).
+    """
+
+    t: np.ndarray
+    C_bn: np.ndarray
+    sigma_att: np.ndarray
+    gyro_bias: np.ndarray
+    accel_bias: np.ndarray
+
+
+def fine_alignment(dtheta, dv, dt, C_bn0, lat, lon, h, *, update_rate=1.0, zupt_sigma=0.01,
+                   sigma_attitude=(1.0 * np.pi / 180, 1.0 * np.pi / 180, 10.0 * np.pi / 180), heading=None,
+                   heading_sigma=np.pi / 180, heading_is_bearing=False, filter_config=None):
+    """Fine alignment at rest: the 15-state EKF on a zero-velocity update every epoch.
+
+    At rest the velocity should stay zero; any velocity the mechanization
+    builds up comes from attitude and bias errors, and the ZUPT observes it
+    (Groves 2013 §14.2; Noureldin et al. 2013 ch. 9). A tilt error ``d``
+    turns gravity into a horizontal specific force ``g d`` and is seen within
+    seconds, but only together with the horizontal accelerometer bias: the
+    filter can null ``g d + b``, not split it. The heading shows only
+    through the Earth's rate (a heading error tilts the horizontal Earth rate
+    into the level axes), with a time constant of minutes at best - and
+    through a gyro bias of the size of the Earth rate not at all.
+
+    Parameters
+    ----------
+    dtheta, dv : (n, 3)
+        IMU increments of a unit at rest (rad, m/s), body axes.
+    dt : float
+        Sample interval (s).
+    C_bn0 : (3, 3)
+        Coarse attitude to start from (e.g. :func:`leveling` plus a heading,
+        :func:`coarse_alignment` or :func:`magnetic_alignment`).
+    lat, lon, h : float
+        Position (rad, rad, m).
+    update_rate : float
+        ZUPTs per second (Hz); must divide the IMU rate.
+    zupt_sigma : float
+        ZUPT standard deviation per axis (m/s).
+    sigma_attitude : three floats
+        Initial standard deviation of the attitude error, East, North, Up (rad).
+    heading, heading_sigma, heading_is_bearing : optional
+        A magnetometer heading (true, rad) applied with every ZUPT - the
+        thesis' "self-alignment plus heading update" - as the azimuth of the
+        tool axis, or (``heading_is_bearing``) the bearing of body z in a
+        vertical hole.
+    filter_config : :class:`mwd.filters.FilterConfig`, optional
+        Process noise and the other initial standard deviations.
+    """
+    from . import attitude, filters
+
+    dtheta = np.asarray(dtheta, dtype=float)
+    dv = np.asarray(dv, dtype=float)
+    if dtheta.ndim != 2 or dtheta.shape[1] != 3 or dv.shape != dtheta.shape:
+        raise ValueError(f"dtheta, dv: need two (n, 3) arrays of the same shape, got {dtheta.shape} and {dv.shape}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: must be a positive number of seconds, got {dt!r}")
+    step = int(round(1.0 / (update_rate * dt)))
+    if step < 1 or abs(step * update_rate * dt - 1.0) > 1e-9:
+        raise ValueError(f"update_rate: {update_rate!r} Hz must divide the IMU rate {1.0 / dt:g} Hz")
+    n_ep = dtheta.shape[0] // step
+    if n_ep < 1:
+        raise ValueError(f"dtheta: {dtheta.shape[0]} samples are less than one {1.0 / update_rate:g} s epoch")
+    if not (np.isfinite(zupt_sigma) and zupt_sigma > 0):
+        raise ValueError(f"zupt_sigma: must be a positive number, got {zupt_sigma!r}")
+    sa = np.asarray(sigma_attitude, dtype=float)
+    if sa.shape != (3,) or not np.all(np.isfinite(sa) & (sa > 0)):
+        raise ValueError(f"sigma_attitude: need three positive standard deviations, got {sigma_attitude!r}")
+    cfg = filters.FilterConfig() if filter_config is None else filter_config
+    p0 = np.asarray(cfg.p0, dtype=float).copy()
+    p0[filters.ATT] = sa
+    from dataclasses import replace
+
+    cfg = replace(cfg, p0=tuple(p0))
+    x0 = filters.NavStates(attitude.quat_from_C(np.asarray(C_bn0, dtype=float))[None, :], np.zeros((1, 3)),
+                           np.array([[lat, lon, h]], dtype=float), np.zeros((1, 3)), np.zeros((1, 3)))
+    ekf = filters.EKF(x0, cfg)
+    R_z = np.eye(3) * zupt_sigma**2
+    ups = [filters.Update("zupt", np.zeros(3), R_z, filters.h_velocity_nav, np.zeros(3, bool))]
+    if heading is not None:
+        if not np.isfinite(heading):
+            raise ValueError(f"heading: {heading!r} is not a number")
+        ups.append(filters.Update("heading", np.array([float(heading)]), np.array([[heading_sigma**2]]),
+                                  lambda X: filters.h_heading(X, heading_is_bearing), np.ones(1, bool)))
+    t = np.empty(n_ep)
+    C = np.empty((n_ep, 3, 3))
+    sig = np.empty((n_ep, 3))
+    bg = np.empty((n_ep, 3))
+    ba = np.empty((n_ep, 3))
+    zero = np.zeros(3)
+    for j in range(n_ep):
+        k0, k1 = j * step, (j + 1) * step
+        prev = (dtheta[k0 - 1], dv[k0 - 1]) if k0 > 0 else (zero, zero)
+        ekf.predict(dtheta[k0:k1], dv[k0:k1], dt, prev[0], prev[1], k1 * dt)
+        ekf.update(ups, k1 * dt)
+        t[j] = k1 * dt
+        C[j] = attitude.C_from_quat(ekf.x.q[0])
+        sig[j] = np.sqrt(np.diag(ekf.P)[filters.ATT])
+        bg[j], ba[j] = ekf.x.bg[0], ekf.x.ba[0]
+    return FineAlignmentResult(t, C, sig, bg, ba)

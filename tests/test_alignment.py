@@ -17,6 +17,10 @@ Outside references:
 * Thesis §5.2.3 / Lee et al. (1993): two positions 180 deg apart in toolface
   cancel the transverse biases; the mean of white noise over T seconds has
   standard deviation N / sqrt(T).
+* Fine alignment on ZUPT (Groves 2013 §14.2; Titterton and Weston 2004
+  §10.3): at rest a tilt error and the horizontal accelerometer bias are
+  inseparable - the filter levels the *measured* specific force, and the tilt
+  settles at the bias over g.
 """
 
 import numpy as np
@@ -418,3 +422,61 @@ def test_bad_input_raises_value_error_naming_the_argument(site, vertical):
         al.gyrocompass_heading_error(0.0, -1e-4, 10.0, site.lat)
     with pytest.raises(ValueError, match="lat: "):
         al.gyrocompass_heading_error(0.0, 1e-4, 10.0, -np.pi / 2)
+
+
+# --------------------------------------------------------------------------
+# fine alignment
+# --------------------------------------------------------------------------
+
+def _tilted(C, e, n):
+    """``C`` turned by small angles ``e``, ``n`` (rad) about East and North."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec([e, n, 0.0]).as_matrix() @ C
+
+
+@pytest.mark.parametrize("inc", [0.0, 50.0 * DEG])
+def test_fine_alignment_levels_an_error_free_unit(site, inc):
+    ref = resting_reference(site, inc, 30.0 * DEG, 40.0 * DEG, 300.0, 100.0)
+    ideal = imu.ideal_imu(ref)
+    C0 = _tilted(ref.C_bn(0), 0.5 * DEG, -0.3 * DEG)
+    res = al.fine_alignment(ideal.dtheta, ideal.dv, ideal.dt, C0, ref.lat[0], ref.lon[0], ref.h[0])
+    err = al.attitude_error(res.C_bn[-1], ref.C_bn(-1))
+    assert np.hypot(err[0], err[1]) < 0.005 * DEG  # from 0.58 deg
+    # the filter's tilt sigma falls, but not below the accelerometer bias over g: it cannot tell
+    # a tilt from a bias, even when (as here) there is none
+    from mwd import filters
+
+    floor = filters.FilterConfig().p0[12] / earth.normal_gravity(ref.lat[0], ref.h[0])
+    assert np.all(res.sigma_att[-1, :2] < 0.6 * res.sigma_att[0, :2])
+    assert np.all(res.sigma_att[-1, :2] > floor)
+    assert res.t[-1] == pytest.approx(300.0)
+
+
+def test_fine_alignment_tilt_settles_at_the_accelerometer_bias_over_g(site):
+    ref = resting_reference(site, 50.0 * DEG, 30.0 * DEG, 40.0 * DEG, 300.0, 100.0)
+    ideal = imu.ideal_imu(ref)
+    b = np.array([1e-3, 0.0, -0.5e-3]) * 9.80665  # 1 and 0.5 mg on the transverse axes
+    dv = ideal.dv + b * ideal.dt
+    C_true = ref.C_bn(-1)
+    res = al.fine_alignment(ideal.dtheta, dv, ideal.dt, C_true, ref.lat[0], ref.lon[0], ref.h[0])
+    err = al.attitude_error(res.C_bn[-1], C_true)
+    b_n = C_true @ b
+    g = earth.normal_gravity(ref.lat[0], ref.h[0])
+    # the measured specific force is levelled: the tilt error cancels the horizontal bias ...
+    f_meas = dv[-100:].mean(axis=0) / ideal.dt - res.accel_bias[-1]
+    assert np.abs((res.C_bn[-1] @ f_meas)[:2]).max() < 2e-4 * np.abs(b_n[:2]).max() / 1e-3
+    # ... so the tilt itself is the bias over g (the filter cannot tell them apart)
+    np.testing.assert_allclose(np.hypot(err[0], err[1]), np.hypot(b_n[0], b_n[1]) / g, rtol=0.2)
+
+
+def test_fine_alignment_rejects_bad_input(site):
+    ref = resting_reference(site, 0.0, 0.0, 0.0, 2.0, 100.0)
+    ideal = imu.ideal_imu(ref)
+    C = ref.C_bn(0)
+    with pytest.raises(ValueError, match="update_rate: 3"):
+        al.fine_alignment(ideal.dtheta, ideal.dv, ideal.dt, C, site.lat, site.lon, site.h, update_rate=3.0)
+    with pytest.raises(ValueError, match="sigma_attitude"):
+        al.fine_alignment(ideal.dtheta, ideal.dv, ideal.dt, C, site.lat, site.lon, site.h, sigma_attitude=(1, 2))
+    with pytest.raises(ValueError, match="dtheta, dv"):
+        al.fine_alignment(ideal.dtheta[:, :2], ideal.dv, ideal.dt, C, site.lat, site.lon, site.h)
