@@ -32,6 +32,7 @@ aiding:
   heading_sigma_deg: 1.0
   update_rate_hz: 1
   velocity_form: vector
+  heading_mode: epoch   # a magnetometer heading every second of a stop (station: one survey per stop)
   cupt_while_drilling: true
 initial:
   position_error_m: [0.2, 0.2, 0.2]
