@@ -50,6 +50,13 @@ def rss_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
 
 
+class _Light:
+    """What the report needs of a run."""
+
+    def __init__(self, timings, rms):
+        self.timings, self.rms = timings, rms
+
+
 def timed(fn):
     t0 = time.perf_counter()
     out = fn()
@@ -94,7 +101,13 @@ def case1(scn):
 
     best = {}
     for name in ("ukf", "ekf"):
-        runs = [timed(lambda: scenarios.run(scn, name)) for _ in range(2)]
+        runs = []
+        for _ in range(2):
+            r, t = timed(lambda: scenarios.run(scn, name))
+            # keep the timings and the RMS only: a run's arrays are ~800 MB, and a process holding
+            # several of them runs the next one markedly slower (fresh pages to fault in)
+            runs.append((_Light(r.timings, r.rms), t))
+            del r
         best[name] = min(runs, key=lambda r: r[1])
     print("Case 1 end to end, best of 2 (s):")
     print_timings("UKF", *best["ukf"], 15)
