@@ -67,10 +67,12 @@ import os as _os
 # The compiled kernels' parallel regions run on numba's OpenMP layer. GNU OpenMP's default is to
 # spin-wait some 300,000 rounds at each barrier; when another process holds the cores (a book build
 # next to a test run) every one of the UKF's 17,000 parallel regions per case then waits for a
-# descheduled thread, and Case 1's filter took 21 s instead of 6 s with two runs side by side.
-# A short spin keeps most of the speed on an idle machine (7.2 s) and 9.5 s side by side. It has
-# to be set before OpenMP starts; a value already in the environment wins.
-_os.environ.setdefault("GOMP_SPINCOUNT", "3000")
+# descheduled thread: Case 1's filter took 21 s instead of 6 s with two runs side by side. Measured
+# on the 2-core machine (Case 1 filter alone / two runs side by side): spin 300,000 6.1 / 21 s,
+# 10,000 6.7 / 12.4 s, 3,000 7.2 / 9.5 s. 10,000 keeps most of the speed of short parallel regions
+# (the filterpy comparison of benchmarks/bench_filters.py) and halves the loss on a busy machine.
+# It has to be set before OpenMP starts; a value already in the environment wins.
+_os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from . import units, earth, attitude, survey, magnetics, paths, planning, kinematics, imu, strapdown, sensors  # noqa: E402,F401,E501
 from . import aiding, alignment, filters, metrics, scenarios  # noqa: E402,F401
