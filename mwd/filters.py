@@ -181,17 +181,26 @@ class Update:
     angles: np.ndarray
 
 
+def velocity_sigmas(cfg):
+    """Standard deviations (m/s) of the MD-based velocity update along and across the tool axis.
+
+    Along: the MD reading noise differenced over one epoch (at least 2 mm/s); across: the
+    lateral-velocity sigma; both with the drilling vibration's velocity added.
+    """
+    vib2 = cfg.vibration_velocity**2
+    sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white * cfg.update_rate, 2e-3) ** 2 + vib2)
+    sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
+    return sig_long, sig_lat
+
+
 def epoch_updates(meas: Measurements, j: int, x: NavStates, origin, cfg) -> list:
     """The updates available at epoch ``j`` for the current estimate ``x``."""
     ups = []
     drilling = meas.mode[j] == DRILLING
     md_ok = not meas.outage[j]
-    dt_e = 1.0 / cfg.update_rate
     if drilling:
         if md_ok:
-            vib2 = cfg.vibration_velocity**2
-            sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white / dt_e, 2e-3) ** 2 + vib2)
-            sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
+            sig_long, sig_lat = velocity_sigmas(cfg)
             if cfg.velocity_form == "vector":
                 R = np.diag([sig_lat**2, sig_long**2, sig_lat**2])
                 ups.append(Update("velocity", np.array([0.0, meas.speed[j], 0.0]), R, h_velocity_body,
@@ -535,10 +544,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     fix, head, bear = _epoch_tables(meas, epochs)
-    dt_e = 1.0 / cfg.update_rate
-    vib2 = cfg.vibration_velocity**2
-    sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white / dt_e, 2e-3) ** 2 + vib2)
-    sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
+    sig_long, sig_lat = velocity_sigmas(cfg)
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
     r0 = earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h)
     Cen = earth.C_en(origin.lat, origin.lon)
