@@ -5,6 +5,8 @@ Example: ``inc = inc_deg * DEG`` and ``inc_deg = inc / DEG``.
 
 import math
 
+TWO_PI = 2.0 * math.pi
+
 #: one degree in radians
 DEG = math.pi / 180.0
 #: one international foot in metres
@@ -29,3 +31,18 @@ def check_length_units(units: str) -> str:
     if units not in LENGTH_UNIT:
         raise ValueError(f"units: unknown length unit {units!r} (expected 'm' or 'ft')")
     return units
+
+
+def wrap_pi(a):
+    """Wrap angle(s) in radians to (-pi, pi].
+
+    The one angle-wrapping formula of the package. It works on floats and
+    NumPy arrays alike, and the compiled kernels compile this same function
+    with ``numba.njit(wrap_pi)``.
+    """
+    return math.pi - ((math.pi - a) % TWO_PI)
+
+
+def wrap_2pi(a):
+    """Wrap angle(s) in radians to [0, 2 pi) (bearings, toolfaces)."""
+    return a % TWO_PI
