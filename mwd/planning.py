@@ -30,8 +30,8 @@ metres for ``q`` in deg/30 m.
 Units
 -----
 Lengths are in the plan's unit (``"m"`` or ``"ft"``, as in :mod:`mwd.survey`),
-angles are radians and curvatures are radii; only :func:`plan_from_dict` /
-:func:`load_plan` (the YAML edge), :func:`radius_from_dls`,
+angles are radians and curvatures are radii; only the plan files
+(:mod:`mwd.plan_file`, the YAML edge), :func:`radius_from_dls`,
 :func:`dls_from_radius` and the listings speak degrees and deg/30 m or
 deg/100 ft. The well frame is North, East, TVD (down) with the origin at the
 wellhead (the surface location): the first station is MD 0, TVD 0, N = E = 0.
@@ -47,39 +47,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from .attitude import VERTICAL_EPS, borehole_frame_nev
-from .earth import SurfaceLocation, local_from_geodetic
+from .earth import SurfaceLocation
 from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction
 from .units import DEG, DLS_COURSE_LENGTH, LENGTH_UNIT, check_length_units
 
-#: design types, as plan files spell them
-PLAN_TYPES = ("build-hold", "build-hold-drop", "deep-build", "segments")
 #: names of key points, in drilling order
 POINT_NAMES = ("KOP", "EOB", "DOP", "EOD", "TD")
 #: columns of :meth:`PlannedWell.listing`
 PLAN_LISTING_COLUMNS = LISTING_COLUMNS + ("Point",)
-
-#: keys every plan file may carry
-COMMON_KEYS = ("name", "units", "type", "max_inclination", "surface_lat", "surface_lon", "surface_elevation")
-_TARGET_KEYS = ("kop_tvd", "kop_md", "target_tvd", "target_north", "target_east", "target_lat", "target_lon")
-#: keys each design type may carry besides :data:`COMMON_KEYS`
-TYPE_KEYS = {
-    "build-hold": _TARGET_KEYS + ("build_rate",),
-    "build-hold-drop": _TARGET_KEYS + ("build_rate", "drop_rate", "final_inclination", "drop_end_tvd",
-                                        "hold_inclination", "drop_start_tvd", "azimuth"),
-    "deep-build": _TARGET_KEYS + ("build_rate",),
-    "segments": ("segments",),
-}
-#: every key a plan file may carry
-PLAN_KEYS = tuple(dict.fromkeys(COMMON_KEYS + sum(TYPE_KEYS.values(), ())))
-#: keys of an ``arc`` segment
-ARC_KEYS = ("dls", "toolface", "azimuth", "to_inclination", "length", "to_azimuth")
 
 #: relative tolerance on lengths below which a course is treated as zero-length
 _LENGTH_TOL = 1e-9
@@ -802,7 +782,8 @@ def _segment_arc(b, seg, where, max_inc):
             raise ValueError(f"{where}: to_azimuth needs to_inclination")
         for key in ("toolface", "azimuth", "length"):
             if getattr(seg, key) is not None:
-                raise ValueError(f"{where}: give either to_inclination with to_azimuth, or {key}; not both")
+                raise ValueError(f"{where}: {key}: not used with to_inclination and to_azimuth (the toolface and "
+                                 f"length follow from the two directions)")
         inc1 = _finite(f"{where}: to_inclination", seg.to_inclination)
         azi1 = _finite(f"{where}: to_azimuth", seg.to_azimuth) % (2 * math.pi)
         if not 0 <= inc1 <= math.pi:
@@ -901,13 +882,17 @@ def design_segments(segments, units="m", max_inclination=math.pi / 2, name="segm
     if not segments:
         raise ValueError("segments: the list is empty")
     b = _Builder(units)
+    owner = []  # the segment label of each section
     for i, seg in enumerate(segments, start=1):
         if isinstance(seg, Hold):
-            b.straight(_positive(f"segment {i} (hold): length", seg.length))
+            label = f"segments[{i}].hold"
+            b.straight(_positive(label, seg.length))
         elif isinstance(seg, Arc):
-            _segment_arc(b, seg, f"segment {i} (arc)", max_inc)
+            label = f"segments[{i}].arc"
+            _segment_arc(b, seg, label, max_inc)
         else:
-            raise ValueError(f"segment {i}: expected a Hold or an Arc, got {type(seg).__name__}")
+            raise ValueError(f"segments[{i}]: expected a Hold or an Arc, got {type(seg).__name__}")
+        owner += [label] * (len(b.sections) - len(owner))
     arcs = [s for s in b.sections if s.dogleg > 0]
     if arcs:
         b.points["KOP"] = arcs[0].md_start
@@ -917,267 +902,40 @@ def design_segments(segments, units="m", max_inclination=math.pi / 2, name="segm
         if drops:
             b.points["DOP"], b.points["EOD"] = drops[-1].md_start, drops[-1].md_end
     b.mark("TD")
-    return b.finish(name, surface, {"type": "segments"})
+    well = b.finish(name, surface, {"type": "segments"})
+    _check_below_wellhead(well, owner)
+    return well
 
 
-# --------------------------------------------------------------------------
-# the YAML edge
-# --------------------------------------------------------------------------
+def _check_below_wellhead(well, owner):
+    """ValueError naming the first section (label ``owner[k]``) whose path rises above the wellhead (TVD < 0).
 
-class _Reader:
-    """Typed access to a plan mapping; every message starts with the source."""
-
-    def __init__(self, d, source):
-        self.d = d
-        self.source = source
-
-    def fail(self, msg):
-        raise ValueError(f"{self.source}: {msg}")
-
-    def has(self, key):
-        return key in self.d and self.d[key] is not None
-
-    def number(self, key, required=False, positive=False, nonnegative=False, default=None, where=None):
-        d = self.d if where is None else where[0]
-        label = key if where is None else f"{where[1]}: {key}"
-        if key not in d or d[key] is None:
-            if required:
-                self.fail(f"{label}: missing (required)")
-            return default
-        v = d[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            hint = ""
-            if isinstance(v, str):
-                try:
-                    float(v)
-                    hint = " (YAML reads numbers such as 1e3 as text: write 1.0e+3)"
-                except ValueError:
-                    pass
-            self.fail(f"{label}: expected a number, got {v!r} ({type(v).__name__}){hint}")
-        v = float(v)
-        if not math.isfinite(v):
-            self.fail(f"{label}: must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            self.fail(f"{label}: must be positive, got {v:g}")
-        if nonnegative and v < 0:
-            self.fail(f"{label}: must not be negative, got {v:g}")
-        return v
-
-    def text(self, key, required=False, default=None):
-        if not self.has(key):
-            if required:
-                self.fail(f"{key}: missing (required)")
-            return default
-        v = self.d[key]
-        if not isinstance(v, str):
-            self.fail(f"{key}: expected text, got {v!r} ({type(v).__name__})")
-        return v
-
-
-def _parse_segments(rd, units):
-    raw = rd.d.get("segments")
-    if raw is None:
-        rd.fail("segments: missing (required for type segments)")
-    if not isinstance(raw, list) or not raw:
-        rd.fail(f"segments: expected a non-empty list of segments, got {raw!r}")
-    out = []
-    for i, item in enumerate(raw, start=1):
-        if not isinstance(item, dict) or len(item) != 1 or next(iter(item)) not in ("hold", "arc"):
-            rd.fail(f"segment {i}: expected a mapping with one key, hold or arc, got {item!r}")
-        kind, val = next(iter(item.items()))
-        where = f"segment {i} ({kind})"
-        if kind == "hold":
-            out.append(Hold(rd.number("hold", required=True, positive=True, where=(item, f"segment {i}"))))
-            continue
-        if not isinstance(val, dict):
-            rd.fail(f"{where}: expected a mapping of {', '.join(ARC_KEYS)}, got {val!r}")
-        for key in val:
-            if key not in ARC_KEYS:
-                rd.fail(f"{where}: unknown key {key!r} (allowed: {', '.join(ARC_KEYS)})")
-        w = (val, where)
-        dls = rd.number("dls", required=True, positive=True, where=w)
-        given = {k for k in ARC_KEYS if val.get(k) is not None}
-        if "to_azimuth" in given:
-            if "to_inclination" not in given:
-                rd.fail(f"{where}: to_azimuth needs to_inclination")
-            extra = given & {"toolface", "azimuth", "length"}
-            if extra:
-                rd.fail(f"{where}: {sorted(extra)[0]}: not used with to_inclination and to_azimuth "
-                        f"(the toolface and length follow from the two directions)")
-        else:
-            if ("toolface" in given) == ("azimuth" in given):
-                rd.fail(f"{where}: give exactly one of toolface and azimuth (azimuth only for an arc leaving "
-                        f"a vertical hole)")
-            if ("length" in given) == ("to_inclination" in given):
-                rd.fail(f"{where}: give exactly one of length and to_inclination")
-        deg = {k: rd.number(k, where=w) for k in ("toolface", "azimuth", "to_inclination", "to_azimuth")}
-        length = rd.number("length", positive=True, where=w)
-        out.append(Arc(radius_from_dls(dls, units),
-                       **{k: (None if v is None else v * DEG) for k, v in deg.items()}, length=length))
-    return out
-
-
-def plan_from_dict(d, source="plan") -> PlannedWell:
-    """Build a :class:`PlannedWell` from a plan mapping (the parsed YAML of a plan file).
-
-    Keys (lengths in ``units``, angles in degrees, rates in deg/30 m or
-    deg/100 ft): ``name``, ``units`` (``m`` | ``ft``, required), ``type``
-    (:data:`PLAN_TYPES`, required), ``kop_tvd`` | ``kop_md``, ``build_rate``,
-    ``drop_rate``, ``final_inclination``, ``hold_inclination``,
-    ``drop_start_tvd``, ``drop_end_tvd``, ``azimuth``, ``max_inclination``
-    (default 90), ``target_tvd``, ``target_north`` and ``target_east``
-    (relative to the wellhead) or ``target_lat`` and ``target_lon``,
-    ``surface_lat``, ``surface_lon``, ``surface_elevation`` (ellipsoidal
-    height of the wellhead, plan units), ``segments``.
-
-    A ``build-hold-drop`` with ``hold_inclination`` and ``drop_start_tvd``
-    is designed to that inclination along ``azimuth``
-    (:func:`design_build_hold_drop_to_inclination`); with a target it is
-    target-driven (:func:`design_build_hold_drop`). A target given by
-    latitude and longitude is converted with
-    :func:`mwd.earth.local_from_geodetic` about the surface location at the
-    target's height (surface elevation minus target TVD); North and East
-    are kept, the TVD is ``target_tvd``.
-
-    Segments: a list of ``{hold: LENGTH}`` and ``{arc: {dls, toolface |
-    azimuth, to_inclination | length}}`` or ``{arc: {dls, to_inclination,
-    to_azimuth}}``; see :func:`design_segments`.
-
-    Raises
-    ------
-    ValueError
-        ``"<source>: <key>: ..."`` for unknown, missing, mistyped or
-        non-finite keys, and for plans that cannot be met.
+    The TVD of an arc is smallest at an end or where the hole is horizontal:
+    with ``t(u) = (sin(beta - u) t0 + sin(u) t1) / sin(beta)`` that is
+    ``tan u = -sin(beta) t0z / (t1z - cos(beta) t0z)`` for ``u`` in ``(0, beta)``.
     """
-    if not isinstance(d, dict):
-        raise ValueError(f"{source}: expected a mapping of plan keys, got {type(d).__name__}")
-    rd = _Reader(d, source)
-    for key in d:
-        if key not in PLAN_KEYS:
-            rd.fail(f"unknown key {key!r} (allowed: {', '.join(PLAN_KEYS)})")
-    kind = rd.text("type", required=True)
-    if kind not in PLAN_TYPES:
-        rd.fail(f"type: unknown design type {kind!r} (expected one of {', '.join(PLAN_TYPES)})")
-    for key in d:
-        if key not in COMMON_KEYS and key not in TYPE_KEYS[kind]:
-            owners = [t for t in PLAN_TYPES if key in TYPE_KEYS[t]]
-            rd.fail(f"{key}: not used by type {kind} (it belongs to {', '.join(owners)})")
-    units = rd.text("units", required=True)
-    if units not in LENGTH_UNIT:
-        rd.fail(f"units: unknown length unit {units!r} (expected 'm' or 'ft')")
-    name = rd.text("name", default=str(source))
-    max_inc = rd.number("max_inclination", default=90.0)
-    if not 0 < max_inc <= 180:
-        rd.fail(f"max_inclination: {max_inc:g} deg is outside (0, 180] deg")
-    max_inc *= DEG
-
-    surface = None
-    skeys = ("surface_lat", "surface_lon", "surface_elevation")
-    given = [k for k in skeys if k in d]
-    if given:
-        missing = [k for k in skeys if k not in d]
-        if missing:
-            rd.fail(f"{missing[0]}: missing (surface_lat, surface_lon and surface_elevation go together)")
-        lat, lon, elev = (rd.number(k, required=True) for k in skeys)
-        try:
-            surface = SurfaceLocation.from_degrees(lat, lon, elev * LENGTH_UNIT[units])
-        except ValueError as exc:
-            rd.fail(str(exc).replace("lat_deg", "surface_lat").replace("lon_deg", "surface_lon"))
-
-    try:
-        if kind == "segments":
-            return design_segments(_parse_segments(rd, units), units, max_inc, name, surface)
-        return _target_plan(rd, kind, units, max_inc, name, surface)
-    except ValueError as exc:
-        msg = str(exc)
-        if msg.startswith(f"{source}: "):
-            raise
-        raise ValueError(f"{source}: {msg}") from None
+    s = well.survey
+    t = direction_nev(s.inc, s.azi)
+    tol = _LENGTH_TOL * max(1.0, float(s.md[-1]))
+    for k, sec in enumerate(well.sections):
+        md = [sec.md_end]
+        if sec.dogleg > 0:
+            beta = sec.dogleg
+            u = math.atan2(-math.sin(beta) * t[k, 2], t[k + 1, 2] - math.cos(beta) * t[k, 2]) % math.pi
+            if 0 < u < beta:
+                md.append(sec.md_start + u * sec.radius)
+        _, _, p, _ = s.at(np.array(md))
+        j = int(np.argmin(p[:, 2]))
+        if p[j, 2] < -tol:
+            raise ValueError(f"{owner[k]}: the well climbs above the wellhead, to TVD {p[j, 2]:.2f} {well.units} "
+                             f"at MD {md[j]:.2f} {well.units}")
 
 
-def _rate(rd, key, units, required=True):
-    v = rd.number(key, required=required, positive=True)
-    return None if v is None else radius_from_dls(v, units)
+def __getattr__(name):
+    # the plan-file reader lives in mwd.plan_file, which imports this module: forward its two entry points
+    # lazily (an import at the top would be a cycle)
+    if name in ("load_plan", "plan_from_dict"):
+        from . import plan_file
 
-
-def _target_plan(rd, kind, units, max_inc, name, surface):
-    d = rd.d
-    if rd.has("kop_tvd") and rd.has("kop_md"):
-        rd.fail("kop_md: give kop_tvd or kop_md, not both (they are the same above a vertical section)")
-    if not (rd.has("kop_tvd") or rd.has("kop_md")):
-        rd.fail("kop_tvd: missing (give kop_tvd or kop_md)")
-    kop_key = "kop_tvd" if rd.has("kop_tvd") else "kop_md"
-    kop = rd.number(kop_key, required=True, nonnegative=True)
-    tvd = rd.number("target_tvd", required=True, positive=True)
-
-    to_inclination = kind == "build-hold-drop" and (rd.has("hold_inclination") or rd.has("drop_start_tvd"))
-    target_keys = [k for k in ("target_north", "target_east", "target_lat", "target_lon", "drop_end_tvd")
-                   if k in d]
-    if to_inclination:
-        if target_keys:
-            rd.fail(f"{target_keys[0]}: not used when the well is designed to hold_inclination and drop_start_tvd "
-                    f"(the reach follows from the geometry along azimuth)")
-        R1 = _rate(rd, "build_rate", units)
-        R2 = _rate(rd, "drop_rate", units)
-        theta = rd.number("hold_inclination", required=True, positive=True)
-        z_dop = rd.number("drop_start_tvd", required=True, positive=True)
-        thf = rd.number("final_inclination", required=True, nonnegative=True)
-        azi = rd.number("azimuth", required=True)
-        return design_build_hold_drop_to_inclination(kop, azi * DEG, R1, theta * DEG, z_dop, R2, thf * DEG, tvd,
-                                                     units, max_inc, name, surface)
-    if "azimuth" in d:
-        rd.fail("azimuth: only used with hold_inclination and drop_start_tvd; a target fixes the direction")
-
-    has_ne = [k for k in ("target_north", "target_east") if k in d]
-    has_ll = [k for k in ("target_lat", "target_lon") if k in d]
-    if has_ne and has_ll:
-        rd.fail(f"{has_ll[0]}: give the target as target_north/target_east or as target_lat/target_lon, not both")
-    if has_ll:
-        lat = rd.number("target_lat", required=True)
-        lon = rd.number("target_lon", required=True)
-        if surface is None:
-            rd.fail("target_lat: a geodetic target needs surface_lat, surface_lon and surface_elevation")
-        if abs(lat) > 90 or abs(lon) > 180:
-            rd.fail(f"target_lat: ({lat:g}, {lon:g}) deg is outside [-90, 90] x [-180, 180]")
-        f = LENGTH_UNIT[units]
-        nev = local_from_geodetic(lat * DEG, lon * DEG, surface.h - tvd * f, surface)
-        north, east = float(nev[0]) / f, float(nev[1]) / f
-    else:
-        if not has_ne:
-            rd.fail("target_north: missing (give target_north and target_east, or target_lat and target_lon)")
-        north = rd.number("target_north", required=True)
-        east = rd.number("target_east", required=True)
-
-    if kind == "build-hold":
-        return design_build_hold(kop, tvd, north, east, _rate(rd, "build_rate", units), units, max_inc, name,
-                                 surface)
-    if kind == "deep-build":
-        return design_deep_build(kop, tvd, north, east, _rate(rd, "build_rate", units, required=False), units,
-                                 max_inc, name, surface)
-    R1 = _rate(rd, "build_rate", units)
-    R2 = _rate(rd, "drop_rate", units)
-    thf = rd.number("final_inclination", required=True, nonnegative=True)
-    z2 = rd.number("drop_end_tvd")
-    return design_build_hold_drop(kop, tvd, north, east, R1, R2, thf * DEG, z2, units, max_inc, name, surface)
-
-
-def load_plan(path) -> PlannedWell:
-    """Read a YAML plan file (see :func:`plan_from_dict`); the name defaults to the file's stem.
-
-    Raises ValueError naming the file for a missing or unreadable file and
-    for every problem :func:`plan_from_dict` finds.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such plan file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read the plan file ({exc})") from None
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if isinstance(d, dict) and "name" not in d:
-        d = {**d, "name": path.stem}
-    return plan_from_dict(d, source=str(path))
+        return getattr(plan_file, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -35,9 +35,9 @@ def site():
 @pytest.fixture(scope="session")
 def s_well():
     """The planner's reconstruction, data/thesis_table_5_4.yaml, in metres."""
-    from mwd import planning
+    from mwd import plan_file
 
-    return planning.load_plan(mwd.data_path("thesis_table_5_4.yaml")).survey_m()
+    return plan_file.load_plan(mwd.data_path("thesis_table_5_4.yaml")).survey_m()
 
 
 @pytest.fixture(scope="session")

@@ -31,7 +31,8 @@ import yaml
 from mwd import earth, planning
 from mwd.attitude import borehole_frame_nev
 from mwd.paths import data_path
-from mwd.planning import Arc, Hold, PlannedWell, load_plan, plan_from_dict
+from mwd.plan_file import load_plan, plan_from_dict
+from mwd.planning import Arc, Hold, PlannedWell
 from mwd.survey import direction_nev
 from mwd.units import DEG, DLS_COURSE_LENGTH, FT
 
@@ -395,15 +396,15 @@ BASE = TARGET_PLANS["build-hold m"]
     (dict(max_inclination=25), r"hold inclination 29\.0 deg exceeds max_inclination 25 deg by 4\.0 deg"),
     (dict(kop_tvd=2500), r"kop_tvd: .* not above target_tvd 2000\.00 m \(below it by 500\.00 m\)"),
     (dict(kop_tvd=-1), r"kop_tvd: must not be negative"),
-    (dict(build_rat=3), r"unknown key 'build_rat'"),
+    (dict(build_rat=3), r"case: build_rat: unknown key"),
     (dict(drop_rate=3), r"drop_rate: not used by type build-hold"),
     (dict(azimuth=30), r"azimuth: not used by type build-hold"),
     (dict(kop_md=500), r"kop_md: give kop_tvd or kop_md, not both"),
-    (dict(kop_tvd="500m"), r"kop_tvd: expected a number, got '500m' \(str\)"),
+    (dict(kop_tvd="500m"), r"kop_tvd: expected a number, got '500m' \(text\)"),
     (dict(build_rate="1e3"), r"build_rate: expected a number.*write 1\.0e\+3"),
     (dict(build_rate=True), r"build_rate: expected a number"),
     (dict(units="yd"), r"units: unknown length unit 'yd'"),
-    (dict(type="j-well"), r"type: unknown design type 'j-well'"),
+    (dict(type="j-well"), r"type: 'j-well' must be one of build-hold, build-hold-drop"),
     (dict(target_north=0, target_east=0), r"target: horizontal displacement 0"),
     (dict(target_lat=51.0), r"target_lat: give the target as target_north/target_east or"),
     (dict(surface_lat=51.0), r"surface_lon: missing"),
@@ -469,24 +470,24 @@ SEG = {"type": "segments", "units": "m"}
 @pytest.mark.parametrize("segments, match", [
     ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0, "to_inclination": 30}},
       {"arc": {"dls": 3, "toolface": 0, "to_inclination": 20}}],
-     r"segment 3 \(arc\): to_inclination 20 deg cannot be reached with toolface 0 deg from inclination 30 deg"),
+     r"segments\[3\]\.arc: to_inclination 20 deg cannot be reached with toolface 0 deg from inclination 30 deg"),
     ([{"hold": 100}, {"arc": {"dls": 3, "toolface": 0, "to_inclination": 30}}],
-     r"segment 2 \(arc\): the arc starts from vertical .* give azimuth"),
+     r"segments\[2\]\.arc: the arc starts from vertical .* give azimuth"),
     ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0, "to_inclination": 30}},
       {"arc": {"dls": 3, "azimuth": 10, "length": 30}}],
-     r"segment 3 \(arc\): azimuth is only for an arc leaving a vertical hole"),
+     r"segments\[3\]\.arc: azimuth is only for an arc leaving a vertical hole"),
     ([{"hold": 100}, {"arc": {"dls": 0, "azimuth": 0, "to_inclination": 30}}],
-     r"segment 2 \(arc\): dls: must be positive, got 0"),
-    ([{"hold": -5}], r"segment 1: hold: must be positive, got -5"),
+     r"case: segments\[2\]\.arc\.dls: must be positive, got 0"),
+    ([{"hold": -5}], r"case: segments\[1\]\.hold: must be positive, got -5"),
     ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0, "to_inclination": 95}}],
-     r"segment 2 \(arc\): inclination 95\.0 deg exceeds max_inclination 90 deg by 5\.0 deg"),
+     r"segments\[2\]\.arc: inclination 95\.0 deg exceeds max_inclination 90 deg by 5\.0 deg"),
     ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0, "length": 2000}}],
-     r"segment 2 \(arc\): length 2000 at radius 573\.0 turns 200\.0 deg"),
-    ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0}}], r"segment 2 \(arc\): give exactly one of length"),
-    ([{"hold": 100}, {"arc": {"dls": 3, "azimut": 0, "length": 30}}], r"segment 2 \(arc\): unknown key 'azimut'"),
+     r"segments\[2\]\.arc: length 2000 at radius 573\.0 turns 200\.0 deg"),
+    ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0}}], r"segments\[2\]\.arc: give exactly one of length"),
+    ([{"hold": 100}, {"arc": {"dls": 3, "azimut": 0, "length": 30}}], r"case: segments\[2\]\.arc\.azimut: unknown key"),
     ([{"hold": 100}, {"arc": {"dls": 3, "to_azimuth": 10, "length": 30, "to_inclination": 5}}],
-     r"segment 2 \(arc\): length: not used with to_inclination and to_azimuth"),
-    ([{"drill": 100}], r"segment 1: expected a mapping with one key, hold or arc"),
+     r"segments\[2\]\.arc: length: not used with to_inclination and to_azimuth"),
+    ([{"drill": 100}], r"segments\[1\]: expected a mapping with one key, hold or arc"),
     ([], r"segments: expected a non-empty list"),
 ])
 def test_segment_errors(segments, match):
@@ -522,3 +523,47 @@ def test_zero_length_courses_are_merged():
     lst = w.listing()
     assert list(lst.Point[lst.Point != ""]) == ["KOP", "EOB", "DOP", "EOD/TD"]
     np.testing.assert_allclose(w.survey.positions()[-1], (300, 0, 1000), atol=1e-6)
+
+
+def test_a_key_written_twice_in_a_plan_file_is_refused(tmp_path):
+    p = tmp_path / "plan.yaml"
+    p.write_text(yaml.safe_dump(BASE) + "build_rate: 4\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=r"plan\.yaml: build_rate: duplicated key \(lines \d+ and \d+\)"):
+        load_plan(p)
+    p.write_bytes(b"name: caf\xe9\n")
+    with pytest.raises(ValueError, match=r"plan\.yaml: not UTF-8 text"):
+        load_plan(p)
+
+
+@pytest.mark.parametrize("segments, k, tvd", [
+    # a build to 170 deg ends at TVD 100 + R sin(170 deg); the 5000 m hold then climbs 5000 cos(10 deg)
+    ([{"hold": 100}, {"arc": {"dls": 3, "azimuth": 0, "to_inclination": 170}}, {"hold": 5000}], 3,
+     100 + 30 / (3 * DEG) * math.sin(170 * DEG) - 5000 * math.cos(10 * DEG)),
+    # an arc whose highest point is inside it (horizontal there), found without sampling
+    ([{"hold": 50}, {"arc": {"dls": 3, "azimuth": 0, "to_inclination": 175}},
+      {"arc": {"dls": 3, "toolface": 0, "length": 1500}}], 3, None),
+])
+def test_a_segments_plan_above_the_wellhead_is_refused(segments, k, tvd):
+    d = {**SEG, "max_inclination": 180, "segments": segments}
+    with pytest.raises(ValueError, match=rf"case: segments\[{k}\]\.\w+: the well climbs above the wellhead, to TVD "
+                                         rf"(-[\d.]+) m") as exc:
+        plan_from_dict(d, source="case")
+    reported = float(str(exc.value).split("to TVD ")[1].split(" ")[0])
+    # the same plan built without the last segment, sampled every metre: the reported TVD is the lowest
+    w = plan_from_dict({**d, "segments": segments[:-1]})
+    last = segments[-1]
+    if "hold" in last:
+        assert reported == pytest.approx(tvd, abs=0.01)
+    else:
+        inc, azi, pos, _ = w.at(w.td)
+        R = 30 / (3 * DEG)
+        t0, h, r = borehole_frame_nev(inc[0], azi[0])
+        n0 = h  # toolface 0
+        s = np.linspace(0.0, last["arc"]["length"], 150001)
+        z = pos[0, 2] + R * (np.sin(s / R) * t0[2] + (1 - np.cos(s / R)) * n0[2])  # the circle of eq. 3.9
+        assert 0 < np.argmin(z) < s.size - 1  # the highest point is inside the arc, not at an end
+        assert reported == pytest.approx(z.min(), abs=0.01)
+    # just above is fine: a hold that stops short of the wellhead is accepted
+    if "hold" in last:
+        ok = [*segments[:-1], {"hold": 0.99 * (100 + 30 / (3 * DEG) * math.sin(170 * DEG)) / math.cos(10 * DEG)}]
+        assert plan_from_dict({**d, "segments": ok}).survey.positions()[1:, 2].min() > 0
