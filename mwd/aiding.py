@@ -38,6 +38,7 @@ from scipy import signal
 
 from . import magnetics
 from .kinematics import DRILLING, Reference
+from .survey import direction_nev, dogleg, ratio_factor
 from .units import DEG
 
 #: update names, as they appear in :attr:`Measurements.kinds`
@@ -88,7 +89,7 @@ class AidingConfig:
         Communication outages (s): no MD-based update inside them.
     vibration_velocity : float
         RMS velocity of the drilling vibration (m/s,
-        :func:`mwd.sensors.vibration_velocity_rms`): the INS integrates it,
+        :func:`vibration_velocity_rms`): the INS integrates it,
         depth-based aiding never sees it, so it is added to the velocity
         updates' noise while drilling.
     """
@@ -182,8 +183,6 @@ def md_errors(n, dt, cfg: AidingConfig, rng):
 
 def mcm_position_sigma(inc1, azi1, inc2, azi2, beta, md_sigma, floor):
     """Standard deviations (N, E, TVD) of an MCM position from the MD's, thesis §5.2.5 / eq. 3.3."""
-    from .survey import direction_nev, ratio_factor
-
     t = 0.5 * ratio_factor(beta)[..., None] * (direction_nev(inc1, azi1) + direction_nev(inc2, azi2))
     return np.sqrt((t * md_sigma) ** 2 + floor**2)
 
@@ -226,8 +225,6 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     s_md = s_md_true + md_err[np.minimum(s_k, len(ref) - 1)]
     s_md = np.clip(s_md, survey_m.md[0], survey_m.md[-1])
     s_inc, s_azi, s_pos, _ = survey_m.at(s_md)
-    from .survey import dogleg
-
     prev_inc = np.r_[s_inc[:1], s_inc[:-1]]
     prev_azi = np.r_[s_azi[:1], s_azi[:-1]]
     beta = dogleg(prev_inc, prev_azi, s_inc, s_azi)
@@ -270,3 +267,14 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     e_head = np.where(settled, e_head, np.nan)
     return Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
                         heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, cfg)
+
+
+def vibration_velocity_rms(level, band):
+    """RMS velocity (m/s) of band-limited vibration of RMS ``level`` (m/s^2) with a flat spectrum over ``band`` (Hz).
+
+    ``v_rms = level / (2 pi) sqrt((1/f1 - 1/f2) / (f2 - f1))``: the velocity
+    the INS integrates from real vibration and that depth-based aiding never
+    sees, so it belongs in the aiding's measurement noise.
+    """
+    f1, f2 = band
+    return level / (2 * math.pi) * math.sqrt((1.0 / f1 - 1.0 / f2) / (f2 - f1))

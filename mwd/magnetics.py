@@ -56,8 +56,9 @@ def parse_date(date) -> _dt.date:
     else:
         try:
             d = _dt.date.fromisoformat(str(date))
-        except ValueError:
-            raise ValueError(f"date: {date!r} is not a date of the form YYYY-MM-DD") from None
+        except ValueError as exc:
+            why = f" ({exc})" if len(str(date)) == 10 and str(date)[4::3] == "--" else ""  # e.g. day out of range
+            raise ValueError(f"date: {date!r} is not a date of the form YYYY-MM-DD{why}") from None
     if not (IGRF_VALID_FROM <= d <= IGRF_VALID_TO):
         raise ValueError(f"date: {d.isoformat()} is outside the IGRF-14 model's range "
                          f"{IGRF_VALID_FROM.isoformat()} to {IGRF_VALID_TO.isoformat()}")

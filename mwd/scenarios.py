@@ -14,7 +14,7 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
     plan: a file in data/ (or a path)
     schedule: speed_mps, stop_s, rate_hz, toolface_rate_deg_s, initial_s
     sensors: preset, terms (list, default all)
-    environment: vibration_drilling_mps2, vibration_stationary_mps2,
+    environment: vibration_drilling_mps2, vibration_stationary_mps2, vibration_band_hz [low, high],
         surface_temperature_degc, gradient_degc_per_m, drilling_heating_degc_per_m,
         calibration_temperature_degc, shocks: [{start_s, peak_g, axis (x|y|z),
         duration_s, count, interval_s}]
@@ -23,35 +23,49 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
+
+The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
+list entries counted from 1); a key left out takes the default of the
+dataclass it fills, see :func:`scenario_from_dict`.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
+import pandas as pd
 
-from . import aiding, alignment, filters, imu, kinematics, magnetics, metrics, planning, sensors
+from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
+from . import sensors, strapdown
+from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .units import DEG, G0
 
-_TOP = {"name", "description", "date", "seed", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter"}
+_TOP = ("name", "description", "date", "seed", "plan", "schedule", "sensors", "environment", "aiding", "initial",
+        "filter")
 _SECTIONS = {
-    "schedule": {"speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"},
-    "sensors": {"preset", "terms"},
-    "environment": {"vibration_drilling_mps2", "vibration_stationary_mps2", "surface_temperature_degc",
-                    "gradient_degc_per_m", "drilling_heating_degc_per_m", "calibration_temperature_degc",
-                    "shocks"},
-    "aiding": {"md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
-               "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"},
-    "initial": {"position_error_m", "velocity_error_mps", "alignment_s"},
-    "filter": {"q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"},
+    "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
+    "sensors": ("preset", "terms"),
+    "environment": ("vibration_drilling_mps2", "vibration_stationary_mps2", "vibration_band_hz",
+                    "surface_temperature_degc", "gradient_degc_per_m", "drilling_heating_degc_per_m",
+                    "calibration_temperature_degc", "shocks"),
+    "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
+               "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
+    "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
+    "filter": ("q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
 }
+_SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
 _AXES = {"x": 0, "y": 1, "z": 2}
+
+#: defaults of the keys that have no dataclass of their own (the others take the dataclasses' defaults)
+DEFAULTS = {"date": "2018-01-01", "seed": 1, "preset": "thesis_table_5_1", "position_error_m": (0.2, 0.2, 0.2),
+            "velocity_error_mps": (0.0, 0.0, 0.0), "alignment_s": 60.0}
+#: highest frequency of the default vibration band, as a fraction of the IMU rate (0.8 of the Nyquist frequency)
+VIBRATION_BAND_RATE_FRACTION = 0.4
 
 
 @dataclass
@@ -75,134 +89,183 @@ class Scenario:
     source: str = ""
 
 
-def _num(d, key, where, default=None, positive=False):
-    if key not in d:
-        if default is None:
-            raise ValueError(f"{where}.{key}: missing")
-        return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ValueError(f"{where}.{key}: {v!r} is not a number")
-    if positive and v <= 0:
-        raise ValueError(f"{where}.{key}: must be positive, got {v!r}")
-    return float(v)
+def _given(**kw):
+    """The keyword arguments whose value was given (not None): the rest keep the dataclass' defaults."""
+    return {k: v for k, v in kw.items() if v is not None}
 
 
-def _vec3(d, key, where, default):
-    v = d.get(key, default)
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where}.{key}: {v!r} is not three numbers") from None
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{where}.{key}: {v!r} must be three numbers")
-    return a
+def _scaled(value, factor):
+    return None if value is None else value * factor
+
+
+def _vibration_band(en: Node, sn: Node, rate_hz: float, terms, levels):
+    """The vibration band (Hz): ``environment.vibration_band_hz``, or the default band cut to the IMU rate."""
+    nyquist = 0.5 * rate_hz
+    node = en["vibration_band_hz"]
+    if not node.missing:
+        lo, hi = node.numbers(2, what="[low, high] in Hz", positive=True)
+        if not lo < hi < nyquist:
+            node.fail(f"[{lo:g}, {hi:g}] Hz must have low < high < {nyquist:g} Hz, the Nyquist frequency of "
+                      f"schedule.rate_hz {rate_hz:g} Hz")
+        return (lo, hi)
+    lo, hi = sensors.Environment().vibration_band
+    top = VIBRATION_BAND_RATE_FRACTION * rate_hz
+    if hi <= top:
+        return (lo, hi)
+    if lo < top:
+        return (lo, top)
+    if "vibration" in terms and any(levels):
+        sn["rate_hz"].fail(f"{rate_hz:g} Hz samples too slowly for the default vibration band {lo:g}-{hi:g} Hz "
+                           f"(an IMU records vibration up to {top:g} Hz at this rate): raise rate_hz above "
+                           f"{lo / VIBRATION_BAND_RATE_FRACTION:g} Hz or give environment.vibration_band_hz")
+    return (lo, hi)
+
+
+def _outages(an: Node, t_end: float):
+    """``aiding.outages_s`` as (start, end) pairs: each inside the run, none reversed or overlapping another."""
+    nodes = an["outages_s"].items("a list of [start, end] pairs in seconds")
+    out = []
+    for o in nodes:
+        a, b = o.numbers(2, what="[start, end] in seconds", nonnegative=True)
+        if b <= a:
+            o.fail(f"[{a:g}, {b:g}]: the end must come after the start")
+        if b > t_end:
+            o.fail(f"[{a:g}, {b:g}] s ends after the run, which ends at {t_end:.1f} s (plan and schedule)")
+        out.append((a, b))
+    order = sorted(range(len(out)), key=lambda i: out[i])
+    for i, j in zip(order, order[1:]):
+        if out[j][0] < out[i][1]:
+            first, later = min(i, j), max(i, j)
+            nodes[later].fail(f"[{out[later][0]:g}, {out[later][1]:g}] overlaps outages_s[{first + 1}] "
+                              f"[{out[first][0]:g}, {out[first][1]:g}]")
+    return tuple(out)
 
 
 def scenario_from_dict(d, source="scenario") -> Scenario:
-    """Parse and check a scenario mapping; ValueError naming the key for anything wrong."""
-    if not isinstance(d, dict):
-        raise ValueError(f"{source}: a scenario must be a mapping")
-    for k in d:
-        if k not in _TOP:
-            raise ValueError(f"{source}: {k}: unknown key (known: {', '.join(sorted(_TOP))})")
-    sec = {}
-    for name, keys in _SECTIONS.items():
-        s = d.get(name) or {}
-        if not isinstance(s, dict):
-            raise ValueError(f"{source}: {name}: must be a mapping")
-        for k in s:
-            if k not in keys:
-                raise ValueError(f"{source}: {name}.{k}: unknown key (known: {', '.join(sorted(keys))})")
-        sec[name] = s
-    where = f"{source}: "
-    if "plan" not in d:
-        raise ValueError(f"{source}: plan: missing")
-    plan_path = Path(d["plan"])
+    """Parse and check a scenario mapping (the parsed YAML of a scenario file).
+
+    Every key is read with :class:`mwd.config.Node`; a key left out takes the
+    default of the dataclass it fills (:class:`mwd.kinematics.DrillingSchedule`,
+    :class:`mwd.sensors.Environment`, :class:`mwd.aiding.AidingConfig`,
+    :class:`mwd.filters.FilterConfig`) or :data:`DEFAULTS`.
+
+    The vibration band: ``environment.vibration_band_hz`` when given (below
+    the Nyquist frequency of ``schedule.rate_hz``); otherwise the
+    :class:`~mwd.sensors.Environment` default band (2-20 Hz) cut at
+    :data:`VIBRATION_BAND_RATE_FRACTION` times the IMU rate, as an IMU's
+    anti-aliasing filter cuts what it records: a 10 Hz IMU sees 2-4 Hz. An
+    IMU too slow for any of the band (20 Hz times the fraction is below 2 Hz
+    at under 5 Hz) is an error when the vibration term is on.
+
+    Raises
+    ------
+    ValueError
+        ``"<source>: <key path>: ..."`` for anything wrong, including the
+        errors of the plan and preset files it names, the date, outages that
+        are reversed, overlap or leave the run, and an alignment longer than
+        the stationary start (``initial.alignment_s`` <= ``schedule.initial_s``).
+    """
+    root = Node(d, source).mapping(_TOP, what="a mapping (a scenario)")
+    sec = {name: root[name].mapping(keys) for name, keys in _SECTIONS.items()}
+
+    pn = root["plan"]
+    plan_name = pn.text(what="a plan file name")
+    plan_path = Path(plan_name)
     if not plan_path.is_absolute() and not plan_path.exists():
         plan_path = DATA_DIR / plan_path
-    plan = planning.load_plan(plan_path)
+    with pn.reported():
+        plan = plan_file.load_plan(plan_path)
     if plan.surface is None:
-        raise ValueError(f"{source}: plan: {d['plan']} has no surface location")
+        pn.fail(f"{plan_name} has no surface location (surface_lat, surface_lon, surface_elevation)")
+
     s = sec["schedule"]
-    sched = kinematics.DrillingSchedule(
-        speed=_num(s, "speed_mps", where + "schedule", 0.1, True), stop_duration=_num(s, "stop_s", where + "schedule", 300.0),
-        rate_hz=_num(s, "rate_hz", where + "schedule", 100.0, True),
-        toolface_rate=_num(s, "toolface_rate_deg_s", where + "schedule", 10.0) * DEG,
-        initial_stationary=_num(s, "initial_s", where + "schedule", 600.0),
-        stand_length=_num(s, "stand_m", where + "schedule", 30.0, True),
-        accel=_num(s, "accel_mps2", where + "schedule", 0.01, True))
-    s = sec["sensors"]
-    model = sensors.load_preset(s.get("preset", "thesis_table_5_1"))
-    terms = tuple(s.get("terms", sensors.TERMS))
-    bad = [t for t in terms if t not in sensors.TERMS]
-    if bad:
-        raise ValueError(f"{source}: sensors.terms: unknown term {bad[0]!r}")
-    s = sec["environment"]
+    with s.reported():
+        sched = kinematics.DrillingSchedule(**_given(
+            speed=s["speed_mps"].number(None, positive=True), stop_duration=s["stop_s"].number(None, nonnegative=True),
+            rate_hz=s["rate_hz"].number(None, positive=True),
+            toolface_rate=_scaled(s["toolface_rate_deg_s"].number(None, nonnegative=True), DEG),
+            initial_stationary=s["initial_s"].number(None, nonnegative=True),
+            stand_length=s["stand_m"].number(None, positive=True), accel=s["accel_mps2"].number(None, positive=True)))
+        t_end = kinematics.motion_profile(float(plan.survey_m().md[0]), float(plan.survey_m().md[-1]), sched).t_end
+
+    sn = sec["sensors"]
+    preset = sn["preset"].text(DEFAULTS["preset"], what="a preset name or file")
+    with sn["preset"].reported():
+        model = sensors.load_preset(preset)
+    if sn["terms"].missing:
+        terms = sensors.TERMS
+    else:
+        terms = tuple(t.choice(sensors.TERMS) for t in sn["terms"].items("a list of error terms"))
+
+    en = sec["environment"]
     shocks = []
-    for i, sh in enumerate(s.get("shocks", []) or []):
-        w = f"{where}environment.shocks[{i}]"
-        if not isinstance(sh, dict):
-            raise ValueError(f"{w}: must be a mapping")
-        if sh.get("axis") not in _AXES:
-            raise ValueError(f"{w}.axis: {sh.get('axis')!r} must be x, y or z")
-        shocks.append(sensors.Shock(start=_num(sh, "start_s", w), peak=_num(sh, "peak_g", w) * G0,
-                                    axis=_AXES[sh["axis"]], duration=_num(sh, "duration_s", w, 0.1, True),
-                                    count=int(_num(sh, "count", w, 1, True)),
-                                    interval=_num(sh, "interval_s", w, 1.0, True)))
-    env = sensors.Environment(
-        surface_temperature=_num(s, "surface_temperature_degc", where + "environment", 10.0),
-        gradient=_num(s, "gradient_degc_per_m", where + "environment", 0.03),
-        drilling_heating=_num(s, "drilling_heating_degc_per_m", where + "environment", 0.05),
-        calibration_temperature=_num(s, "calibration_temperature_degc", where + "environment", 25.0),
-        vibration_drilling=_num(s, "vibration_drilling_mps2", where + "environment", 2.0),
-        vibration_stationary=_num(s, "vibration_stationary_mps2", where + "environment", 0.05),
-        shocks=tuple(shocks))
-    s = sec["aiding"]
-    outages = []
-    for i, w in enumerate(s.get("outages_s", []) or []):
-        try:
-            a, b = (float(w[0]), float(w[1]))
-        except (TypeError, ValueError, IndexError):
-            raise ValueError(f"{where}aiding.outages_s[{i}]: {w!r} must be [start, end]") from None
-        outages.append((a, b))
-    acfg = aiding.AidingConfig(
-        md_sigma=_num(s, "md_sigma_m", where + "aiding", 0.2, True),
-        zupt_sigma=_num(s, "zupt_sigma_mps", where + "aiding", 0.01, True),
-        heading_sigma=_num(s, "heading_sigma_deg", where + "aiding", 1.0, True) * DEG,
-        update_rate=_num(s, "update_rate_hz", where + "aiding", 1.0, True),
-        lateral_velocity_sigma=_num(s, "lateral_velocity_sigma_mps", where + "aiding", 0.01, True),
-        position_floor=_num(s, "position_floor_m", where + "aiding", 0.05, True),
-        velocity_form=str(s.get("velocity_form", "vector")), heading_mode=str(s.get("heading_mode", "epoch")),
-        cupt_while_drilling=bool(s.get("cupt_while_drilling", True)), outages=tuple(outages))
-    s = sec["initial"]
-    f = sec["filter"]
-    base = filters.FilterConfig()
-    fcfg = replace(base, **{k: _num(f, k, where + "filter", positive=True) for k in f})
-    date = str(d.get("date", "2018-01-01"))
-    magnetics.parse_date(date)
-    seed = d.get("seed", 1)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"{source}: seed: {seed!r} must be a non-negative integer")
-    return Scenario(str(d.get("name", source)), plan, sched, model, terms, env, acfg, fcfg,
-                    _vec3(s, "position_error_m", where + "initial", [0.2, 0.2, 0.2]),
-                    _vec3(s, "velocity_error_mps", where + "initial", [0.0, 0.0, 0.0]),
-                    _num(s, "alignment_s", where + "initial", 60.0, True), date, seed,
-                    str(d.get("description", "")), source)
+    for sh in en["shocks"].items("a list of shocks"):
+        sh.mapping(_SHOCK_KEYS, what=f"a mapping of {', '.join(_SHOCK_KEYS)}")
+        kw = _given(duration=sh["duration_s"].number(None, positive=True), count=sh["count"].integer(None, minimum=1),
+                    interval=sh["interval_s"].number(None, positive=True))
+        with sh.reported():
+            shocks.append(sensors.Shock(start=sh["start_s"].number(nonnegative=True),
+                                        peak=sh["peak_g"].number(nonnegative=True) * G0,
+                                        axis=_AXES[sh["axis"].choice(tuple(_AXES))], **kw))
+    levels = _given(vibration_drilling=en["vibration_drilling_mps2"].number(None, nonnegative=True),
+                    vibration_stationary=en["vibration_stationary_mps2"].number(None, nonnegative=True))
+    default_env = sensors.Environment()
+    band = _vibration_band(en, s, sched.rate_hz, terms, [levels.get(k, getattr(default_env, k))
+                                                         for k in ("vibration_drilling", "vibration_stationary")])
+    with en.reported():
+        env = sensors.Environment(**levels, **_given(
+            surface_temperature=en["surface_temperature_degc"].number(None),
+            gradient=en["gradient_degc_per_m"].number(None),
+            drilling_heating=en["drilling_heating_degc_per_m"].number(None),
+            calibration_temperature=en["calibration_temperature_degc"].number(None),
+            vibration_band=None if band == default_env.vibration_band else band), shocks=tuple(shocks))
+
+    an = sec["aiding"]
+    with an.reported():
+        acfg = aiding.AidingConfig(**_given(
+            md_sigma=an["md_sigma_m"].number(None, positive=True),
+            zupt_sigma=an["zupt_sigma_mps"].number(None, positive=True),
+            heading_sigma=_scaled(an["heading_sigma_deg"].number(None, positive=True), DEG),
+            update_rate=an["update_rate_hz"].number(None, positive=True),
+            lateral_velocity_sigma=an["lateral_velocity_sigma_mps"].number(None, positive=True),
+            position_floor=an["position_floor_m"].number(None, positive=True),
+            velocity_form=an["velocity_form"].choice(("vector", "magnitude"), None),
+            heading_mode=an["heading_mode"].choice(("epoch", "station"), None),
+            cupt_while_drilling=an["cupt_while_drilling"].boolean(None)), outages=_outages(an, t_end))
+
+    ini = sec["initial"]
+    pos_err = np.array(ini["position_error_m"].numbers(3, DEFAULTS["position_error_m"], what="[E, N, U] in m"))
+    vel_err = np.array(ini["velocity_error_mps"].numbers(3, DEFAULTS["velocity_error_mps"], what="[E, N, U] in m/s"))
+    align = ini["alignment_s"]
+    alignment_s = align.number(DEFAULTS["alignment_s"], positive=True)
+    if alignment_s > sched.initial_stationary:
+        align.fail(f"{alignment_s:g} s is longer than the stationary start, schedule.initial_s "
+                   f"{sched.initial_stationary:g} s: the alignment must end before drilling starts")
+    if round(alignment_s * sched.rate_hz) < 1:
+        align.fail(f"{alignment_s:g} s is shorter than one IMU sample at {sched.rate_hz:g} Hz")
+
+    fn = sec["filter"]
+    fcfg = replace(filters.FilterConfig(), **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys()}))
+
+    dn = root["date"]
+    date = dn.text(DEFAULTS["date"], what="a date YYYY-MM-DD")
+    with dn.reported():
+        magnetics.parse_date(date)
+    seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
+    return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
+                    alignment_s, date, seed, root["description"].text(""), str(source))
 
 
 def load_scenario(path) -> Scenario:
-    """Read a scenario YAML by path or by name (``case1`` -> ``data/scenarios/case1.yaml``)."""
+    """Read a scenario YAML by path or by name (``case1`` -> ``scenarios/case1.yaml`` of :data:`mwd.paths.DATA_DIR`).
+
+    ValueError naming the file for a file that cannot be read or parsed and
+    for every problem :func:`scenario_from_dict` finds.
+    """
     p = Path(path)
     if not p.exists() and not p.suffix:
         p = DATA_DIR / "scenarios" / f"{path}.yaml"
-    try:
-        d = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such scenario file") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    return scenario_from_dict(d, source=str(p))
+    return scenario_from_dict(read_yaml(p, "scenario"), source=str(p))
 
 
 @dataclass
@@ -226,8 +289,6 @@ def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
     f = meas_imu.f_b[:k0]
     B = mag[1:k0 + 1]
     C_bn = alignment.magnetic_alignment(f, B, declination)
-    from . import attitude, earth
-
     R_M, R_N = earth.radii_of_curvature(ref.lat[k0])
     e, n, u = scn.position_error
     pos = np.array([[ref.lat[k0] + n / (R_M + ref.h[k0]), ref.lon[k0] + e / ((R_N + ref.h[k0]) * math.cos(ref.lat[k0])),
@@ -242,8 +303,6 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     ``filter_options``: keyword arguments for the filter's constructor (e.g.
     ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`).
     """
-    import time
-
     if filter_name not in ("ukf", "ekf"):
         raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
     seed = scn.seed if seed is None else int(seed)
@@ -265,8 +324,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     acfg = scn.aiding
     if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
         # the filter is told the vibration level of the drilling mode (not the draws)
-        acfg = replace(acfg, vibration_velocity=sensors.vibration_velocity_rms(scn.environment.vibration_drilling,
-                                                                              scn.environment.vibration_band))
+        acfg = replace(acfg, vibration_velocity=aiding.vibration_velocity_rms(scn.environment.vibration_drilling,
+                                                                             scn.environment.vibration_band))
     meas = aiding.make_measurements(ref, measured.imu.f_b, measured.mag, well_m, acfg, field_.declination,
                                     np.random.default_rng(s_aiding))
     k0 = int(round(scn.alignment_s * ref.rate_hz))
@@ -287,8 +346,6 @@ def monte_carlo(scn: Scenario, filter_name="ukf", seeds=range(1, 6)):
     One seed's RMS is one draw of the sensor and aiding errors; this shows
     how far it moves from draw to draw.
     """
-    import pandas as pd
-
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("seeds: give at least one seed")
@@ -309,10 +366,6 @@ def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
     (degrees): the error budget the filter has to remove between two
     stations.
     """
-    import pandas as pd
-
-    from . import attitude, strapdown
-
     terms = tuple(scn.terms if terms is None else terms)
     bad = [t for t in terms if t not in sensors.TERMS]
     if bad:

@@ -30,8 +30,7 @@ each sample interval:
                     (eq. 4.8)
 ``temperature``     biases ``a dT + b dT^2 + c dT/dt`` with ``dT`` the
                     temperature above the calibration temperature (eqs.
-                    4.6-4.7, design.md section 4) along the temperature
-                    profile of eq. 4.1
+                    4.6-4.7) along the temperature profile of eq. 4.1
 ``saturation``      the measurement range
 ``quantization``    output increments quantized to a least significant bit,
                     the remainder carried to the next sample
@@ -40,95 +39,60 @@ each sample interval:
 
 Units: SI inside (rad/s, m/s^2, nT, degC, s). Presets are YAML files in
 ``data/presets`` written in datasheet units (deg/h, deg/sqrt(h), mg,
-ug/sqrt(Hz), ppm, degC) and converted by :func:`load_preset`.
+ug/sqrt(Hz), ppm, degC), read by :func:`load_preset` with
+:mod:`mwd.config` and converted by :func:`mwd.quantities.parse_quantity`.
+The Allan-deviation characterization is :mod:`mwd.allan`.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy import signal
 
 from . import _fast
+from .allan import GM_ADEV_PEAK
+from .config import Node, read_yaml
 from .imu import IMUData
 from .kinematics import DRILLING, Reference
-from .units import DEG, G0, HOUR
+from .paths import DATA_DIR
+from .quantities import parse_quantity
 
 #: names of the error terms, in the order they are applied; each has its own random stream
 TERMS = ("vibration", "shock", "scale_factor", "misalignment", "bias", "bias_instability", "random_walk",
          "noise", "g_sensitivity", "temperature", "saturation", "quantization", "mag")
 
-#: peak of the Allan deviation of a first-order Gauss-Markov process of unit
-#: standard deviation, reached at an averaging time of 1.8927 correlation times
-GM_ADEV_PEAK = 0.6173642830660973
-GM_ADEV_PEAK_TAU = 1.8926704430299823
-
-
 # --------------------------------------------------------------------------
-# units at the preset edge
+# preset keys and the kind of unit each takes (see mwd.quantities)
 # --------------------------------------------------------------------------
 
-_UNITS = {
-    # angular rate
-    "rad/s": 1.0, "deg/s": DEG, "deg/h": DEG / HOUR,
-    # angle random walk (rad/sqrt(s)) and rate random walk (rad/s/sqrt(s))
-    "deg/sqrt(h)": DEG / math.sqrt(HOUR), "rad/sqrt(s)": 1.0, "deg/s/sqrt(hz)": DEG,
-    "deg/h/sqrt(hz)": DEG / HOUR, "deg/h/sqrt(h)": DEG / HOUR / math.sqrt(HOUR), "rad/s/sqrt(s)": 1.0,
-    # acceleration
-    "m/s^2": 1.0, "g": G0, "mg": 1e-3 * G0, "ug": 1e-6 * G0,
-    # velocity random walk (m/s/sqrt(s) = m/s^2/sqrt(Hz)) and acceleration random walk
-    "ug/sqrt(hz)": 1e-6 * G0, "mg/sqrt(hz)": 1e-3 * G0, "m/s/sqrt(h)": 1.0 / math.sqrt(HOUR),
-    "m/s^2/sqrt(hz)": 1.0, "ug/sqrt(h)": 1e-6 * G0 / math.sqrt(HOUR), "m/s^2/sqrt(s)": 1.0,
-    # dimensionless and angles
-    "ppm": 1e-6, "%": 1e-2, "1": 1.0, "mrad": 1e-3, "rad": 1.0, "deg": DEG, "arcsec": DEG / 3600,
-    # sensitivities
-    "deg/h/g": DEG / HOUR / G0, "deg/s/g": DEG / G0, "deg/h/(m/s^2)": DEG / HOUR, "1/(m/s^2)": 1.0,
-    "1/g": 1.0 / G0,
-    # temperature coefficients
-    "deg/h/degc": DEG / HOUR, "deg/h/degc^2": DEG / HOUR, "deg/h/(degc/s)": DEG / HOUR,
-    "ug/degc": 1e-6 * G0, "ug/degc^2": 1e-6 * G0, "ug/(degc/s)": 1e-6 * G0, "mg/degc": 1e-3 * G0,
-    "ppm/degc": 1e-6,
-    # time, temperature, magnetic
-    "s": 1.0, "min": 60.0, "h": HOUR, "degc": 1.0, "degc/m": 1.0, "nt": 1.0, "ut": 1e3, "hz": 1.0,
+#: per triad, preset key -> kind of unit (:data:`mwd.quantities.UNITS`)
+PRESET_KEYS = {
+    "gyro": {
+        "bias": "angular rate", "scale_factor": "ratio", "sf_asymmetry": "ratio", "misalignment": "angle",
+        "bias_instability": "angular rate", "bias_correlation_time": "time", "random_walk": "rate random walk",
+        "white_noise": "angle random walk", "temp_linear": "angular rate per degC",
+        "temp_quadratic": "angular rate per degC^2", "temp_rate": "angular rate per degC/s", "range": "angular rate",
+        "quantization": "angle", "g_sensitivity": "angular rate per acceleration",
+        "vibration_bias": "angular rate per acceleration", "vibration_noise": "per acceleration",
+        "shock_bias": "angular rate per acceleration", "shock_time_constant": "time",
+    },
+    "accel": {
+        "bias": "acceleration", "scale_factor": "ratio", "sf_asymmetry": "ratio", "misalignment": "angle",
+        "bias_instability": "acceleration", "bias_correlation_time": "time", "random_walk": "acceleration random walk",
+        "white_noise": "velocity random walk", "temp_linear": "acceleration per degC",
+        "temp_quadratic": "acceleration per degC^2", "temp_rate": "acceleration per degC/s", "range": "acceleration",
+        "quantization": "velocity", "shock_bias": "ratio", "shock_time_constant": "time",
+    },
+    "mag": {"bias": "magnetic flux density", "scale_factor": "ratio", "noise": "magnetic flux density",
+            "axial_interference": "magnetic flux density"},
 }
-
-#: preset keys per section with the kind of unit they take
-_TRIAD_KEYS = {
-    "bias": "rate|accel", "scale_factor": "ratio", "sf_asymmetry": "ratio", "misalignment": "angle",
-    "bias_instability": "rate|accel", "bias_correlation_time": "time", "random_walk": "rrw",
-    "white_noise": "arw|vrw", "temp_linear": "tempco", "temp_quadratic": "tempco", "temp_rate": "tempco",
-    "range": "rate|accel", "quantization": "incr", "g_sensitivity": "gsens", "vibration_bias": "gsens",
-    "vibration_noise": "per_accel", "shock_bias": "gsens", "shock_time_constant": "time",
-}
-_MAG_KEYS = {"bias": "nt", "scale_factor": "ratio", "noise": "nt", "axial_interference": "nt"}
 #: keys whose values are standard deviations (must not be negative)
 _STD_KEYS = {"bias", "scale_factor", "sf_asymmetry", "misalignment", "bias_instability", "random_walk",
              "white_noise", "noise", "shock_bias"}
-
-
-def parse_quantity(text, where: str) -> float:
-    """SI value of a ``"<number> <unit>"`` string such as ``"4 deg/h"``; ValueError naming ``where``."""
-    if isinstance(text, bool) or not isinstance(text, str):
-        raise ValueError(f"{where}: {text!r} needs a unit, e.g. '4 deg/h' (numbers alone are not accepted)")
-    m = re.fullmatch(r"\s*([-+0-9.eE]+)\s*(.*?)\s*", text)
-    if not m or not m.group(2):
-        raise ValueError(f"{where}: {text!r} needs a number and a unit, e.g. '4 deg/h'")
-    try:
-        value = float(m.group(1))
-    except ValueError:
-        raise ValueError(f"{where}: {m.group(1)!r} is not a number") from None
-    unit = m.group(2).replace(" ", "").replace("°c", "degc").replace("°C", "degc").replace("µ", "u").lower()
-    unit = unit.replace("°", "deg").replace("√", "sqrt")
-    if unit not in _UNITS:
-        raise ValueError(f"{where}: unknown unit {m.group(2)!r} in {text!r}")
-    if not math.isfinite(value):
-        raise ValueError(f"{where}: {text!r} is not finite")
-    return value * _UNITS[unit]
 
 
 # --------------------------------------------------------------------------
@@ -242,8 +206,8 @@ class Shock:
         for name in ("duration", "interval"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name}: must be positive, got {getattr(self, name)!r}")
-        if self.count < 1:
-            raise ValueError(f"count: must be at least 1, got {self.count!r}")
+        if isinstance(self.count, bool) or not isinstance(self.count, (int, np.integer)) or self.count < 1:
+            raise ValueError(f"count: must be a whole number, at least 1, got {self.count!r}")
         if not (math.isfinite(self.start) and math.isfinite(self.peak) and self.peak >= 0):
             raise ValueError(f"start, peak: {self.start!r}, {self.peak!r} must be finite, peak non-negative")
 
@@ -274,65 +238,67 @@ class Environment:
     vibration_band: tuple = (2.0, 20.0)
     shocks: tuple = ()
 
+    def __post_init__(self):
+        for name in ("surface_temperature", "gradient", "drilling_heating", "calibration_temperature"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name}: must be a finite number, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.heating_time_constant) and self.heating_time_constant > 0):
+            raise ValueError(f"heating_time_constant: must be positive, got {self.heating_time_constant!r}")
+        for name in ("vibration_drilling", "vibration_stationary"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}: an RMS level must be a finite number, not negative, got {v!r}")
+        lo, hi = self.vibration_band
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise ValueError(f"vibration_band: {self.vibration_band!r} must be (low, high) Hz with 0 < low < high")
+
 
 # --------------------------------------------------------------------------
 # presets
 # --------------------------------------------------------------------------
 
-PRESET_DIR = Path(__file__).resolve().parent.parent / "data" / "presets"
-
-
-def _triad_from_dict(d, where):
-    if not isinstance(d, dict):
-        raise ValueError(f"{where}: must be a mapping of error terms")
+def _section_errors(node, cls):
+    """The error dataclass ``cls`` of one preset section (``gyro``, ``accel``, ``mag``) in SI units."""
+    kinds = PRESET_KEYS[node.path]
+    node.mapping(kinds, what="a mapping of error terms")
     kw = {}
-    for key, text in d.items():
-        if key not in _TRIAD_KEYS:
-            raise ValueError(f"{where}.{key}: unknown key (known: {', '.join(sorted(_TRIAD_KEYS))})")
-        kw[key] = parse_quantity(text, f"{where}.{key}")
+    for key in node.keys():
+        n = node[key]
+        kw[key] = parse_quantity(n.value, n.where, kinds[key])
         if key in _STD_KEYS and kw[key] < 0:
-            raise ValueError(f"{where}.{key}: a standard deviation cannot be negative, got {text!r}")
-    return TriadErrors(**kw)
+            n.fail(f"a standard deviation cannot be negative, got {n.value!r}")
+    with node.reported():
+        return cls(**kw)
 
 
 def preset_from_dict(d, source="preset") -> SensorModel:
-    """A :class:`SensorModel` from a preset mapping in datasheet units (see ``data/presets``)."""
-    if not isinstance(d, dict):
-        raise ValueError(f"{source}: a preset must be a mapping")
-    allowed = {"name", "source", "gyro", "accel", "mag"}
-    for key in d:
-        if key not in allowed:
-            raise ValueError(f"{source}: {key}: unknown key (known: {', '.join(sorted(allowed))})")
-    gyro = _triad_from_dict(d.get("gyro", {}), f"{source}: gyro")
-    accel = _triad_from_dict(d.get("accel", {}), f"{source}: accel")
-    mag_kw = {}
-    for key, text in (d.get("mag") or {}).items():
-        if key not in _MAG_KEYS:
-            raise ValueError(f"{source}: mag.{key}: unknown key (known: {', '.join(sorted(_MAG_KEYS))})")
-        mag_kw[key] = parse_quantity(text, f"{source}: mag.{key}")
-        if key in _STD_KEYS and mag_kw[key] < 0:
-            raise ValueError(f"{source}: mag.{key}: a standard deviation cannot be negative, got {text!r}")
-    return SensorModel(str(d.get("name", source)), gyro, accel, MagnetometerErrors(**mag_kw), str(d.get("source", "")))
+    """A :class:`SensorModel` from a preset mapping in datasheet units (see ``data/presets``).
+
+    Keys: ``name``, ``source`` (text) and the sections ``gyro``, ``accel``
+    and ``mag``, each a mapping of error terms (:data:`PRESET_KEYS`) to
+    ``"<number> <unit>"`` text whose unit must be of the key's kind
+    (:mod:`mwd.quantities`). ValueError ``"<source>: <section>.<key>: ..."``.
+    """
+    root = Node(d, source).mapping(("name", "source", "gyro", "accel", "mag"), what="a mapping (a sensor preset)")
+    return SensorModel(root["name"].text(str(source)), _section_errors(root["gyro"], TriadErrors),
+                       _section_errors(root["accel"], TriadErrors), _section_errors(root["mag"], MagnetometerErrors),
+                       root["source"].text(""))
 
 
 def load_preset(name_or_path) -> SensorModel:
-    """Load a preset by name (a file in ``data/presets``) or path."""
+    """Load a preset by name (a file ``presets/<name>.yaml`` of :data:`mwd.paths.DATA_DIR`) or by path.
+
+    ValueError naming the file for a file that cannot be read or parsed,
+    and listing the presets for an unknown name.
+    """
     p = Path(name_or_path)
     if not p.suffix:
-        p = PRESET_DIR / f"{name_or_path}.yaml"
-    try:
-        d = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        known = ", ".join(sorted(q.stem for q in PRESET_DIR.glob("*.yaml")))
-        raise ValueError(f"preset: {name_or_path!r} not found (presets: {known})") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    return preset_from_dict(d, source=str(p))
-
-
-def preset_names():
-    """Names of the presets shipped in ``data/presets``."""
-    return sorted(q.stem for q in PRESET_DIR.glob("*.yaml"))
+        folder = DATA_DIR / "presets"
+        p = folder / f"{name_or_path}.yaml"
+        if not p.is_file():
+            known = ", ".join(sorted(q.stem for q in folder.glob("*.yaml")))
+            raise ValueError(f"preset: {str(name_or_path)!r} not found (presets: {known})")
+    return preset_from_dict(read_yaml(p, "preset"), source=str(p))
 
 
 # --------------------------------------------------------------------------
@@ -547,63 +513,3 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
             if p.noise:
                 mag += r.normal(0.0, p.noise, mag.shape)
     return Measured(IMUData(ideal.t.copy(), gyro, accel, dt), mag, T_ref, vibration_level(ref, env), consts, terms)
-
-
-
-# --------------------------------------------------------------------------
-# Allan deviation
-# --------------------------------------------------------------------------
-
-def gm_allan_deviation(tau, sigma, corr_time):
-    """Allan deviation of a first-order Gauss-Markov process of std ``sigma`` and correlation time ``corr_time``.
-
-    ``sigma_A^2 = sigma^2 / x^2 (2x - 3 + 4 e^-x - e^-2x)`` with ``x = tau / corr_time``; it peaks at
-    :data:`GM_ADEV_PEAK` ``sigma`` for ``x =`` :data:`GM_ADEV_PEAK_TAU`.
-    """
-    x = np.asarray(tau, dtype=float) / corr_time
-    xs = np.maximum(x, 1e-2)
-    exact = (2 * xs - 3 + 4 * np.exp(-xs) - np.exp(-2 * xs)) / xs**2
-    series = 2.0 / 3.0 * x - 0.5 * x**2 + 7.0 / 30.0 * x**3  # the exact form cancels for small x
-    return sigma * np.sqrt(np.where(x < 1e-2, series, exact))
-
-
-def allan_deviation(rate_data, rate_hz, tau_max=None, n_taus=40):
-    """Overlapping Allan deviation (allantools) of rate samples ``(n,)`` at ``n_taus`` log-spaced taus."""
-    import allantools
-
-    rate_data = np.asarray(rate_data, dtype=float)
-    tau_max = rate_data.size / rate_hz / 5 if tau_max is None else tau_max
-    taus = np.logspace(math.log10(1.0 / rate_hz), math.log10(tau_max), n_taus)
-    t, adev, _, _ = allantools.oadev(rate_data, rate=rate_hz, data_type="freq", taus=taus)
-    return np.asarray(t), np.asarray(adev)
-
-
-def fit_allan(taus, adev):
-    """Fit white noise plus a Gauss-Markov bias to an Allan deviation curve.
-
-    Returns ``(white, bias_instability, corr_time)``: the white-noise density
-    (ARW or VRW, the curve's value at 1 s), the Gauss-Markov hump's peak
-    (the bias instability as this module defines it) and its correlation time.
-    A least-squares fit in log space of ``N^2 / tau + GM(tau)^2``.
-    """
-    from scipy.optimize import curve_fit
-
-    taus, adev = np.asarray(taus, float), np.asarray(adev, float)
-
-    def model(t, N, s, tc):
-        return 0.5 * np.log(N**2 / t + gm_allan_deviation(t, s, tc) ** 2)
-
-    p0 = [adev[0] * math.sqrt(taus[0]), adev.min(), taus[np.argmin(adev)] / 2]
-    (N, s, tc), _ = curve_fit(model, taus, np.log(adev), p0=p0, bounds=([0, 0, taus[0]], [np.inf, np.inf, 1e6]))
-    return N, GM_ADEV_PEAK * s, tc
-
-
-def vibration_velocity_rms(level, band):
-    """RMS velocity (m/s) of band-limited vibration of RMS ``level`` (m/s^2) with a flat spectrum over ``band`` (Hz).
-
-    ``v_rms = level / (2 pi) sqrt((1/f1 - 1/f2) / (f2 - f1))``: the velocity
-    the INS integrates from real vibration and that depth-based aiding never
-    sees, so it belongs in the aiding's measurement noise.
-    """
-    f1, f2 = band
-    return level / (2 * math.pi) * math.sqrt((1.0 / f1 - 1.0 / f2) / (f2 - f1))

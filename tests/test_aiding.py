@@ -112,7 +112,7 @@ def test_vibration_velocity_rms_matches_simulation(case1_reference, case1_imu):
     v = np.cumsum(df, axis=0) * case1_imu.dt
     seg = v[drilling][:200000, 0]
     seg = seg - np.convolve(seg, np.ones(201) / 201, mode="same")  # remove the slow wander of the integral
-    assert np.std(seg[500:-500]) == pytest.approx(sensors.vibration_velocity_rms(2.0, (2.0, 20.0)), rel=0.2)
+    assert np.std(seg[500:-500]) == pytest.approx(aiding.vibration_velocity_rms(2.0, (2.0, 20.0)), rel=0.2)
 
 
 @pytest.mark.parametrize("kw, message", [

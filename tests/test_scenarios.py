@@ -30,21 +30,126 @@ def test_the_five_cases():
     assert c[1].model.name == "Thesis Table 5-1"
 
 
+P = {"plan": "thesis_table_5_4.yaml"}
+
+
 @pytest.mark.parametrize("d, message", [
-    ({"plan": "thesis_table_5_4.yaml", "colour": 1}, "colour: unknown key"),
-    ({"plan": "thesis_table_5_4.yaml", "aiding": {"md_sigma_m": "big"}}, r"aiding.md_sigma_m: 'big' is not a number"),
-    ({"plan": "thesis_table_5_4.yaml", "aiding": {"outages_s": [[5]]}}, r"outages_s\[0\]"),
-    ({"plan": "thesis_table_5_4.yaml", "sensors": {"terms": ["wobble"]}}, "unknown term 'wobble'"),
-    ({"plan": "thesis_table_5_4.yaml", "environment": {"shocks": [{"start_s": 1, "peak_g": 5, "axis": "w"}]}},
-     r"shocks\[0\].axis"),
-    ({"plan": "thesis_table_5_4.yaml", "seed": -3}, "seed"),
-    ({"plan": "thesis_table_5_4.yaml", "aiding": {"heading_mode": "often"}}, "heading_mode: 'often'"),
-    ({}, "plan: missing"),
-    ({"plan": "thesis_table_5_4.yaml", "date": "2040-01-01"}, "outside the IGRF-14"),
+    ({**P, "colour": 1}, "scenario: colour: unknown key"),
+    ({**P, "aiding": {"md_sigma_m": "big"}}, r"scenario: aiding\.md_sigma_m: expected a number, got 'big' \(text\)"),
+    ({**P, "aiding": {"outages_s": [[5]]}},
+     r"aiding\.outages_s\[1\]: expected 2 numbers \[start, end\] in seconds, got 1"),
+    ({**P, "aiding": {"outages_s": [[100, 120, 999]]}}, r"aiding\.outages_s\[1\]: expected 2 numbers .*got 3"),
+    ({**P, "aiding": {"outages_s": 100}},
+     r"aiding\.outages_s: expected a list of \[start, end\] pairs .*got 100 \(int\)"),
+    ({**P, "aiding": {"outages_s": [[100, 160], [300, 200]]}},
+     r"aiding\.outages_s\[2\]: \[300, 200\]: the end must come after the start"),
+    ({**P, "aiding": {"outages_s": [[1000, 1100], [100, 160], [1050, 1200]]}},
+     r"aiding\.outages_s\[3\]: \[1050, 1200\] overlaps outages_s\[1\] \[1000, 1100\]"),
+    ({**P, "aiding": {"outages_s": [[100, 160], [99000, 99060]]}},
+     r"aiding\.outages_s\[2\]: \[99000, 99060\] s ends after the run, which ends at 1\d{4}\.\d s"),
+    ({**P, "aiding": {"outages_s": [[-60, 10]]}}, r"aiding\.outages_s\[1\]\[1\]: must not be negative"),
+    ({**P, "aiding": {"cupt_while_drilling": "false"}},
+     r"aiding\.cupt_while_drilling: expected true or false, got 'false' \(text\)"),
+    ({**P, "aiding": {"heading_mode": "often"}}, r"aiding\.heading_mode: 'often' must be one of epoch, station"),
+    ({**P, "aiding": {"velocity_form": "sideways"}}, r"aiding\.velocity_form: 'sideways' must be one of vector"),
+    ({**P, "sensors": {"terms": ["wobble"]}}, r"sensors\.terms\[1\]: 'wobble' must be one of vibration, shock"),
+    ({**P, "sensors": {"terms": 5}}, r"sensors\.terms: expected a list of error terms, got 5 \(int\)"),
+    ({**P, "sensors": {"preset": 5}}, r"sensors\.preset: expected a preset name or file, got 5 \(int\)"),
+    ({**P, "sensors": {"preset": "nope"}}, r"scenario: sensors\.preset: 'nope' not found \(presets: adxrs150"),
+    ({**P, "environment": {"shocks": [{"start_s": 1, "peak_g": 5, "axis": "w"}]}},
+     r"environment\.shocks\[1\]\.axis: 'w' must be one of x, y, z"),
+    ({**P, "environment": {"shocks": 5}}, r"environment\.shocks: expected a list of shocks, got 5 \(int\)"),
+    ({**P, "environment": {"shocks": [{"start_s": 1, "peak_g": 5, "axis": "x", "count": 2.7}]}},
+     r"environment\.shocks\[1\]\.count: expected a whole number, got 2\.7"),
+    ({**P, "environment": {"shocks": [{"start_s": 1, "peak_g": 5, "axis": "x", "width_s": 1}]}},
+     r"environment\.shocks\[1\]\.width_s: unknown key"),
+    ({**P, "environment": {"vibration_drilling_mps2": -1}},
+     r"environment\.vibration_drilling_mps2: must not be negative, got -1"),
+    ({**P, "environment": {"vibration_band_hz": [2, 80]}},
+     r"environment\.vibration_band_hz: \[2, 80\] Hz must have low < high < 50 Hz"),
+    ({**P, "schedule": {"rate_hz": 4}}, r"schedule\.rate_hz: 4 Hz samples too slowly for the default vibration band"),
+    ({**P, "initial": {"alignment_s": 1e6}},
+     r"initial\.alignment_s: 1e\+06 s is longer than the stationary start, schedule\.initial_s 600 s"),
+    ({**P, "schedule": {"initial_s": 300}, "initial": {"alignment_s": 400}},
+     r"initial\.alignment_s: 400 s is longer than the stationary start, schedule\.initial_s 300 s"),
+    ({**P, "initial": {"position_error_m": [0.2, 0.2]}}, r"initial\.position_error_m: expected 3 numbers"),
+    ({**P, "filter": {"q_vel": -1}}, r"filter\.q_vel: must be positive, got -1"),
+    ({**P, "seed": -3}, r"seed: must be at least 0, got -3"),
+    ({**P, "seed": 1.5}, r"seed: expected a whole number, got 1\.5"),
+    ({}, "scenario: plan: missing"),
+    ({"plan": 5}, r"scenario: plan: expected a plan file name, got 5 \(int\)"),
+    ({"plan": ["a", "b"]}, r"scenario: plan: expected a plan file name, got \['a', 'b'\] \(list\)"),
+    ({**P, "date": "2040-01-01"}, r"scenario: date: 2040-01-01 is outside the IGRF-14"),
+    ({**P, "date": "2018-02-30"}, r"scenario: date: '2018-02-30' is not a date"),
+    ({**P, "schedule": 5}, r"scenario: schedule: expected a mapping of keys, got 5 \(int\)"),
+    ([1, 2], r"scenario: expected a mapping \(a scenario\), got \[1, 2\] \(list\)"),
 ])
 def test_bad_scenarios_name_the_key(d, message):
     with pytest.raises(ValueError, match=message):
         scenarios.scenario_from_dict(d)
+
+
+def _write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("text, message", [
+    ("plan: thesis_table_5_4.yaml\ndate: 2018-02-30\n",
+     r"x\.yaml: date: '2018-02-30' is not a date of the form YYYY-MM-DD \(day is out of range for month\)"),
+    ("plan: thesis_table_5_4.yaml\naiding:\n  md_sigma_m: 0.2\n  md_sigma_m: 0.3\n",
+     r"x\.yaml: aiding\.md_sigma_m: duplicated key \(lines 3 and 4\)"),
+    ("plan: thesis_table_5_4.yaml\naiding: {outages_s: [[100, 120, 999]]}\n",
+     r"x\.yaml: aiding\.outages_s\[1\]: expected 2 numbers"),
+])
+def test_bad_scenario_files_name_the_file_and_key(tmp_path, text, message):
+    with pytest.raises(ValueError, match=message):
+        scenarios.load_scenario(_write(tmp_path / "x.yaml", text))
+
+
+def test_errors_of_the_files_a_scenario_names_name_both(tmp_path):
+    plan = _write(tmp_path / "plan.yaml", "type: build-hold\nunits: m\nkop_tvd: 20\nbuild_rate: -2\ntarget_tvd: 200\n"
+                                          "target_north: 50\ntarget_east: 0\n")
+    with pytest.raises(ValueError, match=r"x\.yaml: plan: .*plan\.yaml: build_rate: must be positive, got -2"):
+        scenarios.load_scenario(_write(tmp_path / "x.yaml", f"plan: {plan}\n"))
+    (tmp_path / "latin1.yaml").write_bytes("name: Caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"x\.yaml: sensors\.preset: .*latin1\.yaml: not UTF-8 text"):
+        scenarios.load_scenario(_write(tmp_path / "x.yaml", f"plan: thesis_table_5_4.yaml\nsensors:\n"
+                                                            f"  preset: {tmp_path / 'latin1.yaml'}\n"))
+    (tmp_path / "latin1.yaml").write_bytes("plan: Caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"latin1\.yaml: not UTF-8 text \(byte 0xe9 at offset 9\)"):
+        scenarios.load_scenario(tmp_path / "latin1.yaml")
+    with pytest.raises(ValueError, match=r"is a folder, not a scenario file"):
+        scenarios.load_scenario(tmp_path)
+
+
+def test_left_out_keys_take_the_dataclass_defaults():
+    from mwd import aiding, filters, kinematics, sensors
+
+    scn = scenarios.scenario_from_dict({"plan": "thesis_table_5_4.yaml"})
+    assert scn.schedule == kinematics.DrillingSchedule()
+    assert scn.environment == sensors.Environment()
+    assert scn.aiding == aiding.AidingConfig()
+    assert scn.filter == filters.FilterConfig()
+    assert scn.terms == sensors.TERMS and scn.model == sensors.load_preset("thesis_table_5_1")
+
+
+def test_the_default_vibration_band_follows_a_slow_imu(short_scenario):
+    scn = scenarios.scenario_from_dict({**P, "schedule": {"rate_hz": 10}})
+    assert scn.environment.vibration_band == (2.0, 4.0)  # 0.8 of the 5 Hz Nyquist frequency
+    assert scenarios.scenario_from_dict({**P, "schedule": {"rate_hz": 60}}).environment.vibration_band == (2.0, 20.0)
+    scn = scenarios.scenario_from_dict({**P, "environment": {"vibration_band_hz": [3, 15]}})
+    assert scn.environment.vibration_band == (3.0, 15.0)
+    # a run at 10 Hz goes through, with the filter told the vibration velocity of the 2-4 Hz band
+    from dataclasses import replace
+
+    slow = replace(short_scenario, schedule=replace(short_scenario.schedule, rate_hz=10.0),
+                   environment=replace(short_scenario.environment, vibration_band=(2.0, 4.0)))
+    res = scenarios.run(slow, "ekf")
+    assert np.all(np.isfinite(res.rms.to_numpy()))
+    # v_rms = level / (2 pi) sqrt((1/f1 - 1/f2) / (f2 - f1)) for a flat spectrum over f1-f2
+    expected = 2.0 / (2 * math.pi) * math.sqrt((1 / 2 - 1 / 4) / (4 - 2))
+    assert res.measurements.config.vibration_velocity == pytest.approx(expected, rel=1e-12)
 
 
 def test_unknown_filter(short_scenario):

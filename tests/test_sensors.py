@@ -1,12 +1,9 @@
 """Tests of mwd.sensors: each error term has the stated size and shape.
 
 Outside references: the discrete-time white-noise scaling sigma = N /
-sqrt(dt) and the Allan-deviation reading of ARW at tau = 1 s (IEEE std
-952-1997; Sensonor's STIM FAQ: "ARW is found at tau = 1 s, bias instability
-as the lowest point of the curve"); the Allan deviation of a first-order
-Gauss-Markov process (peak 0.618 sigma at 1.89 correlation times, e.g.
-El-Sheimy, Hou and Niu 2008), computed here by allantools; the STIM300
-datasheet values in data/presets/stim300.yaml; thesis eqs. 4.6-4.10.
+sqrt(dt); thesis eqs. 4.6-4.10; the presets' sources, each named at its
+values (thesis Table 5-1, the STIM300, ADXRS150 and ADXL105 datasheets,
+Groves 2013 tables 4.1-4.2). The Allan deviation is tested in test_allan.py.
 """
 
 import math
@@ -39,48 +36,6 @@ def test_white_noise_per_sample_std_scales_with_rate(site, rate):
     tol = 4 / math.sqrt(2 * n)  # four standard errors of a sample standard deviation
     assert np.std(dw) == pytest.approx(N_g / math.sqrt(1 / rate), rel=tol)
     assert np.std(df) == pytest.approx(N_a / math.sqrt(1 / rate), rel=tol)
-
-
-def test_allan_deviation_of_a_static_hour_recovers_arw_vrw_and_accel_bias_instability(static_hour):
-    ref, ideal = static_hour
-    model = sensors.load_preset("stim300")
-    out = sensors.corrupt(ideal, ref, model, seed=11, terms=("noise", "bias_instability"))
-    for triad, p, data in (("gyro", model.gyro, out.imu.omega_ib_b - ideal.omega_ib_b),
-                           ("accel", model.accel, out.imu.f_b - ideal.f_b)):
-        bi = []
-        for axis in range(3):
-            taus, adev = sensors.allan_deviation(data[:, axis], ref.rate_hz)
-            white = adev[np.argmin(np.abs(taus - 1.0))] * math.sqrt(taus[np.argmin(np.abs(taus - 1.0))])
-            assert white == pytest.approx(p.white_noise, rel=0.10), (triad, axis)  # ARW/VRW read at 1 s
-            bi.append(sensors.fit_allan(taus, adev)[1])
-        if triad == "accel":
-            # three axes, three independent records: their mean within 25 %
-            assert np.mean(bi) == pytest.approx(p.bias_instability, rel=0.25)
-
-
-def test_allan_deviation_recovers_the_gyro_bias_instability_over_12_hours(site):
-    # A 0.15 deg/sqrt(h) ARW reaches the 0.5 deg/h floor only at tau = 324 s;
-    # the floor lies beyond 1000 s (STIM measures it over 20 h), so one hour
-    # cannot resolve it. Twelve hours at 10 Hz do.
-    from conftest import stationary_reference
-    from mwd import imu
-
-    ref = stationary_reference(site, 12 * 3600.0, rate=10.0)
-    ideal = imu.ideal_imu(ref)
-    model = sensors.load_preset("stim300")
-    out = sensors.corrupt(ideal, ref, model, seed=11, terms=("noise", "bias_instability"))
-    data = out.imu.omega_ib_b - ideal.omega_ib_b
-    fits = [sensors.fit_allan(*sensors.allan_deviation(data[:, a], ref.rate_hz)) for a in range(3)]
-    assert np.mean([f[0] for f in fits]) == pytest.approx(model.gyro.white_noise, rel=0.10)
-    assert np.mean([f[1] for f in fits]) == pytest.approx(model.gyro.bias_instability, rel=0.25)
-
-
-def test_gauss_markov_allan_peak_constant():
-    x = np.logspace(-2, 3, 200001)
-    g = sensors.gm_allan_deviation(x, 1.0, 1.0)
-    assert g.max() == pytest.approx(sensors.GM_ADEV_PEAK, rel=1e-9)
-    assert x[np.argmax(g)] == pytest.approx(sensors.GM_ADEV_PEAK_TAU, rel=1e-3)
-    assert sensors.GM_ADEV_PEAK == pytest.approx(0.618, abs=1e-3)  # the textbook value
 
 
 def test_scale_factor_is_proportional_to_the_input(case1_reference, case1_imu):
@@ -245,21 +200,74 @@ def test_magnetometer_errors(case1_reference, case1_imu):
     np.testing.assert_allclose(out.mag, expected)
 
 
-@pytest.mark.parametrize("name", ["thesis_table_5_1", "stim300", "adxrs150_adxl105", "tactical", "navigation"])
-def test_presets_load(name):
+# SI factors written out here, independently of mwd.units and mwd.quantities
+_DEG_H = math.pi / 180 / 3600  # deg/h in rad/s
+_SQRT_H = 60.0  # sqrt(1 h) in sqrt(s)
+_G = 9.80665  # standard gravity, m/s^2
+
+# (preset, triad, field, SI value); the numbers as printed in each preset's source
+PRESET_VALUES = [
+    # thesis Table 5-1 (ranges from the STIM300 datasheet, magnetometer after Williamson 2000)
+    ("thesis_table_5_1", "gyro", "bias", 4 * _DEG_H),
+    ("thesis_table_5_1", "gyro", "scale_factor", 300e-6),
+    ("thesis_table_5_1", "gyro", "white_noise", 1.5 * math.pi / 180 / _SQRT_H),
+    ("thesis_table_5_1", "gyro", "g_sensitivity", 5 * _DEG_H / _G),
+    ("thesis_table_5_1", "gyro", "vibration_bias", 1 * _DEG_H),
+    ("thesis_table_5_1", "gyro", "temp_linear", 0.04 * _DEG_H),
+    ("thesis_table_5_1", "gyro", "range", 400 * math.pi / 180),
+    ("thesis_table_5_1", "accel", "bias", 0.75e-3 * _G),
+    ("thesis_table_5_1", "accel", "scale_factor", 300e-6),
+    ("thesis_table_5_1", "accel", "white_noise", 60e-6 * _G),
+    ("thesis_table_5_1", "accel", "temp_quadratic", 10e-6 * _G),
+    ("thesis_table_5_1", "accel", "range", 10 * _G),
+    ("thesis_table_5_1", "mag", "bias", 70.0),
+    ("thesis_table_5_1", "mag", "scale_factor", 1600e-6),
+    # STIM300 datasheet TS1524: gyro bias instability 0.5 deg/h, ARW 0.15 deg/sqrt(h), SF 500 ppm,
+    # 1 deg/h/g, 1 mrad, 400 deg/s; accelerometer (10 g) 0.05 mg, VRW 0.06 m/s/sqrt(h), 0.75 mg, 300 ppm
+    ("stim300", "gyro", "bias_instability", 0.5 * _DEG_H),
+    ("stim300", "gyro", "white_noise", 0.15 * math.pi / 180 / _SQRT_H),
+    ("stim300", "gyro", "scale_factor", 500e-6),
+    ("stim300", "gyro", "g_sensitivity", 1 * _DEG_H / _G),
+    ("stim300", "gyro", "misalignment", 1e-3),
+    ("stim300", "gyro", "range", 400 * math.pi / 180),
+    ("stim300", "accel", "bias_instability", 0.05e-3 * _G),
+    ("stim300", "accel", "white_noise", 0.06 / _SQRT_H),
+    ("stim300", "accel", "bias", 0.75e-3 * _G),
+    ("stim300", "accel", "range", 10 * _G),
+    # ADXRS150 datasheet: +-150 deg/s, 0.05 deg/s/sqrt(Hz), 0.2 deg/s/g; ADXL105: +-5 g, 225 ug/sqrt(Hz)
+    ("adxrs150_adxl105", "gyro", "range", 150 * math.pi / 180),
+    ("adxrs150_adxl105", "gyro", "white_noise", 0.05 * math.pi / 180),
+    ("adxrs150_adxl105", "gyro", "g_sensitivity", 0.2 * math.pi / 180 / _G),
+    ("adxrs150_adxl105", "accel", "range", 5 * _G),
+    ("adxrs150_adxl105", "accel", "white_noise", 225e-6 * _G),
+    # Groves (2013), tables 4.1 and 4.2: tactical grade 1 deg/h, 0.05 deg/sqrt(h), 0.3 mg;
+    # navigation grade 0.005 deg/h, 0.002 deg/sqrt(h), 30 ug
+    ("tactical", "gyro", "bias", 1 * _DEG_H),
+    ("tactical", "gyro", "white_noise", 0.05 * math.pi / 180 / _SQRT_H),
+    ("tactical", "accel", "bias", 0.3e-3 * _G),
+    ("navigation", "gyro", "bias", 0.005 * _DEG_H),
+    ("navigation", "gyro", "white_noise", 0.002 * math.pi / 180 / _SQRT_H),
+    ("navigation", "accel", "bias", 30e-6 * _G),
+]
+
+
+@pytest.mark.parametrize("name, triad, key, value", PRESET_VALUES)
+def test_presets_hold_their_sources_values_in_si(name, triad, key, value):
     m = sensors.load_preset(name)
-    assert m.gyro.white_noise > 0 and m.accel.white_noise > 0 and m.gyro.range > 0
+    assert getattr(getattr(m, triad), key) == pytest.approx(value, rel=1e-12)
+
+
+def test_every_preset_is_checked_against_its_source():
+    from mwd.paths import DATA_DIR
+
+    assert {p.stem for p in (DATA_DIR / "presets").glob("*.yaml")} == {v[0] for v in PRESET_VALUES}
 
 
 def test_preset_values_in_datasheet_units():
     m = sensors.load_preset("stim300")
-    assert m.gyro.white_noise == pytest.approx(0.15 * DEG / 60)  # 0.15 deg/sqrt(h)
-    assert m.gyro.bias_instability == pytest.approx(0.5 * DEG / 3600)
-    assert m.accel.white_noise == pytest.approx(0.06 / 60)  # 0.06 m/s/sqrt(h)
     t = sensors.load_preset("thesis_table_5_1")
-    assert t.gyro.white_noise == pytest.approx(10 * m.gyro.white_noise)  # design.md: ten times the datasheet
-    assert t.accel.white_noise == pytest.approx(60e-6 * G0)  # 60 ug/sqrt(Hz)
-    assert t.accel.bias == pytest.approx(0.75e-3 * G0)
+    assert t.gyro.white_noise == pytest.approx(10 * m.gyro.white_noise)  # Table 5-1: ten times the datasheet's ARW
+    assert t.accel.bias == pytest.approx(m.accel.bias)  # the same 0.75 mg
 
 
 @pytest.mark.parametrize(
@@ -271,6 +279,17 @@ def test_preset_values_in_datasheet_units():
         ({"gyro": {"bias": "4 furlongs"}}, "gyro.bias: unknown unit"),
         ({"mag": {"bias": "-3 nT"}}, "mag.bias: a standard deviation cannot be negative"),
         ({"imu": {}}, "imu: unknown key"),
+        ({"gyro": {"bias": "4 ppm"}}, r"gyro.bias: '4 ppm' is in a unit of ratio; this key takes angular rate"),
+        ({"accel": {"bias": "1 deg/h"}}, r"accel.bias: '1 deg/h' is in a unit of angular rate; this key takes "
+                                         r"acceleration"),
+        ({"accel": {"temp_linear": "5 ppm/degC"}}, r"accel.temp_linear: .* ratio per degC; this key takes "
+                                                   r"acceleration per degC"),
+        ({"gyro": {"white_noise": "0.15 deg/h"}}, r"gyro.white_noise: .* takes angle random walk"),
+        ({"accel": {"g_sensitivity": "1 deg/h/g"}}, r"accel.g_sensitivity: unknown key"),
+        ({"mag": {"bias": "70 mg"}}, r"mag.bias: .* takes magnetic flux density"),
+        ({"gyro": {"range": "-5 deg/s"}}, r"preset: gyro: range, quantization: must not be negative"),
+        ({"gyro": 5}, r"preset: gyro: expected a mapping of error terms, got 5"),
+        ({"name": 5}, r"preset: name: expected text, got 5"),
     ],
 )
 def test_bad_presets_name_the_key(d, message):
