@@ -37,7 +37,7 @@ import time
 import numba
 import numpy as np
 
-from mwd import _fast, earth, filters, scenarios, strapdown
+from mwd import _fast, earth, filters, scenarios, strapdown, updates
 from mwd.kinematics import DRILLING
 
 WINDOW_S = 200.0      # the comparison stretch
@@ -162,7 +162,7 @@ def package_ukf(res, k, n, rate, fixes, own_updates=False):
     origin = ref.origin
     meas = res.measurements
     R = np.eye(3) * 0.2**2
-    h = lambda X: filters.h_position(X, origin)  # noqa: E731
+    h = lambda X: updates.h_position(X, origin)  # noqa: E731
     idx, z = fixes
     pos = np.empty((idx.size, 3))
     kp = k
@@ -170,11 +170,11 @@ def package_ukf(res, k, n, rate, fixes, own_updates=False):
         f.predict(im.dtheta[kp:kk], im.dv[kp:kk], im.dt, im.dtheta[kp - 1], im.dv[kp - 1], ref.t[kk])
         if own_updates:
             j = int(np.searchsorted(meas.k, kk))
-            ups = filters.epoch_updates(meas, j, f.x, origin, meas.config)
+            ups = updates.epoch_updates(meas, j, f.x, origin, meas.config)
         else:
-            ups = [filters.Update("position", z[i], R, h, np.zeros(3, bool))]
+            ups = [updates.Update("position", z[i], R, h, np.zeros(3, bool))]
         f.update(ups, ref.t[kk])
-        pos[i] = filters.h_position(f.x, origin)[0]
+        pos[i] = updates.h_position(f.x, origin)[0]
         kp = kk
     return pos
 

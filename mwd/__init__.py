@@ -75,9 +75,9 @@ import os as _os
 _os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from . import units, earth, attitude, survey, magnetics, paths, planning, kinematics, imu, strapdown, sensors  # noqa: E402,F401,E501
-from . import aiding, alignment, filters, metrics, scenarios  # noqa: E402,F401
+from . import aiding, updates, alignment, filters, metrics, scenarios  # noqa: E402,F401
 from .paths import data_path  # noqa: E402,F401
 
 __all__ = ["units", "earth", "attitude", "survey", "magnetics", "paths", "planning", "kinematics", "imu", "strapdown",
-           "sensors", "aiding", "alignment", "filters", "metrics", "scenarios",
+           "sensors", "aiding", "updates", "alignment", "filters", "metrics", "scenarios",
            "data_path", "__version__"]

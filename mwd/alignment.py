@@ -637,7 +637,7 @@ def fine_alignment(dtheta, dv, dt, C_bn0, lat, lon, h, *, update_rate=1.0, zupt_
     filter_config : :class:`mwd.filters.FilterConfig`, optional
         Process noise and the other initial standard deviations.
     """
-    from . import attitude, filters
+    from . import attitude, filters, updates
 
     dtheta = np.asarray(dtheta, dtype=float)
     dv = np.asarray(dv, dtype=float)
@@ -666,12 +666,12 @@ def fine_alignment(dtheta, dv, dt, C_bn0, lat, lon, h, *, update_rate=1.0, zupt_
                            np.array([[lat, lon, h]], dtype=float), np.zeros((1, 3)), np.zeros((1, 3)))
     ekf = filters.EKF(x0, cfg)
     R_z = np.eye(3) * zupt_sigma**2
-    ups = [filters.Update("zupt", np.zeros(3), R_z, filters.h_velocity_nav, np.zeros(3, bool))]
+    ups = [updates.make_update("zupt", np.zeros(3), R_z)]
     if heading is not None:
         if not np.isfinite(heading):
             raise ValueError(f"heading: {heading!r} is not a number")
-        ups.append(filters.Update("heading", np.array([float(heading)]), np.array([[heading_sigma**2]]),
-                                  lambda X: filters.h_heading(X, heading_is_bearing), np.ones(1, bool)))
+        ups.append(updates.make_update("heading", [float(heading)], [[heading_sigma**2]],
+                                       bearing=bool(heading_is_bearing)))
     t = np.empty(n_ep)
     C = np.empty((n_ep, 3, 3))
     sig = np.empty((n_ep, 3))

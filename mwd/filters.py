@@ -15,10 +15,11 @@ through the radii of curvature. The mean of sigma points is taken as
 ``X_0 [+] sum_i W_i (X_i [-] X_0)``, exact to first order in the spread.
 
 UKF. Sigma points and weights are filterpy's
-(:class:`filterpy.kalman.MerweScaledSigmaPoints`). Each filter cycle all
-31 sigma points are propagated together through the compiled
-mechanization (:func:`mwd.strapdown.propagate_batch`), each with its own
-sensor biases; measurement models are the nonlinear ones of §5.2.5.
+(:class:`filterpy.kalman.MerweScaledSigmaPoints`). Each
+filter cycle all 31 sigma points are propagated together through the
+compiled mechanization (:func:`mwd.strapdown.propagate_batch`), each with
+its own sensor biases; measurement models are the nonlinear ones of §5.2.5,
+from the registry of :mod:`mwd.updates`.
 
 EKF. The same measurements, the nominal state propagated by the same
 mechanization, the covariance by the linearised error dynamics
@@ -35,17 +36,16 @@ silently repaired.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _fast, earth
-from .aiding import Measurements, mcm_position_sigma
-from .kinematics import DRILLING
+from . import _ekf, _fast, earth
+from .aiding import Measurements
 from .strapdown import propagate_batch
-from .survey import dogleg, direction_nev, ratio_factor
+from .units import wrap_pi
+from .updates import KIND_NAMES, origin_frame, tabulate, updates_at
 
 #: names of the 15 error states, in order
 STATE_NAMES = ("pos_e", "pos_n", "pos_u", "vel_e", "vel_n", "vel_u", "att_e", "att_n", "att_u",
@@ -90,10 +90,6 @@ def boxminus(X: NavStates, x0: NavStates):
     return _fast.boxminus_kernel(X.q, X.v, X.pos, X.bg, X.ba, x0.q[0], x0.v[0], x0.pos[0], x0.bg[0], x0.ba[0])
 
 
-def _wrap(a):
-    return np.pi - np.mod(np.pi - a, 2 * np.pi)
-
-
 # --------------------------------------------------------------------------
 # configuration
 # --------------------------------------------------------------------------
@@ -123,128 +119,6 @@ class FilterConfig:
         """Process noise covariance over ``dt`` seconds (diagonal)."""
         q = np.repeat([self.q_pos, self.q_vel, self.q_att, self.q_bg, self.q_ba], 3) ** 2
         return np.diag(q * dt)
-
-
-# --------------------------------------------------------------------------
-# measurement models (nonlinear, batched over states)
-# --------------------------------------------------------------------------
-
-def _C(X):
-    return _fast.dcm_batch(X.q)
-
-
-def h_velocity_body(X):
-    """Body-frame velocity ``C_nb v_n`` (m, 3), eqs. 5.7-5.8."""
-    return np.einsum("nji,nj->ni", _C(X), X.v)
-
-
-def h_speed(X):
-    """Speed ``|v_n|`` (m, 1), eq. 5.5."""
-    return np.linalg.norm(X.v, axis=1, keepdims=True)
-
-
-def h_velocity_nav(X):
-    """ENU velocity (m, 3), for the ZUPT (eq. 5.10)."""
-    return X.v.copy()
-
-
-@functools.lru_cache(maxsize=8)
-def _origin_frame(origin):
-    return earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h), earth.C_en(origin.lat, origin.lon)
-
-
-def h_position(X, origin):
-    """North, East, TVD about the surface location (m, 3): :func:`mwd.earth.local_from_geodetic`, compiled."""
-    r0, Cen = _origin_frame(origin)
-    return _fast.local_nev_batch(np.ascontiguousarray(X.pos), r0, Cen)
-
-
-def h_heading(X, bearing):
-    """Azimuth of the tool axis, or (``bearing``) the bearing of body z from true north (m, 1), eq. 5.9."""
-    inc, azi, tf = _fast.tool_angles_batch(X.q)
-    return (np.mod(azi + tf, 2 * np.pi) if bearing else azi)[:, None]
-
-
-def tool_inc_azi(x: NavStates):
-    inc, azi, _ = _fast.tool_angles_batch(x.q)
-    return float(inc[0]), float(azi[0])
-
-
-@dataclass
-class Update:
-    """One stacked measurement: ``z`` (nz,), ``R`` (nz, nz), the model ``h(X) -> (m, nz)``, angle mask."""
-
-    name: str
-    z: np.ndarray
-    R: np.ndarray
-    h: object
-    angles: np.ndarray
-
-
-def velocity_sigmas(cfg):
-    """Standard deviations (m/s) of the MD-based velocity update along and across the tool axis.
-
-    Along: the MD reading noise differenced over one epoch (at least 2 mm/s); across: the
-    lateral-velocity sigma; both with the drilling vibration's velocity added.
-    """
-    vib2 = cfg.vibration_velocity**2
-    sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white * cfg.update_rate, 2e-3) ** 2 + vib2)
-    sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
-    return sig_long, sig_lat
-
-
-def epoch_updates(meas: Measurements, j: int, x: NavStates, origin, cfg) -> list:
-    """The updates available at epoch ``j`` for the current estimate ``x``."""
-    ups = []
-    drilling = meas.mode[j] == DRILLING
-    md_ok = not meas.outage[j]
-    if drilling:
-        if md_ok:
-            sig_long, sig_lat = velocity_sigmas(cfg)
-            if cfg.velocity_form == "vector":
-                R = np.diag([sig_lat**2, sig_long**2, sig_lat**2])
-                ups.append(Update("velocity", np.array([0.0, meas.speed[j], 0.0]), R, h_velocity_body,
-                                  np.zeros(3, bool)))
-            else:
-                ups.append(Update("velocity", np.array([meas.speed[j]]), np.array([[sig_long**2]]), h_speed,
-                                  np.zeros(1, bool)))
-            if cfg.cupt_while_drilling:
-                # MCM from the last station with each state's own inclination and azimuth (§5.2.5,
-                # method 2), written as the constraint pos(x) - MCM(x) = 0, so that the dependence
-                # of the "measured" coordinates on the state's attitude is part of the model
-                s = meas.station_id[j]
-                inc1, azi1 = meas.station_inc[s], meas.station_azi[s]
-                t1 = direction_nev(inc1, azi1)
-                d_md = meas.md[j] - meas.station_md[s]
-                p_s = meas.station_pos[s]
-                inc2, azi2 = tool_inc_azi(x)
-                beta = np.asarray(dogleg(inc1, azi1, inc2, azi2))
-                sig = mcm_position_sigma(inc1, azi1, inc2, azi2, beta, cfg.md_sigma, cfg.position_floor)
-                sig = np.sqrt(sig**2 + meas.station_sigma[s] ** 2)
-
-                def h_cupt(X, t1=t1, d_md=d_md, p_s=p_s, inc1=inc1, azi1=azi1):
-                    inc, azi, _ = _fast.tool_angles_batch(X.q)
-                    b = dogleg(inc1, azi1, inc, azi)
-                    mcm = p_s + 0.5 * d_md * ratio_factor(b)[:, None] * (t1 + direction_nev(inc, azi))
-                    return h_position(X, origin) - mcm
-
-                ups.append(Update("cupt", np.zeros(3), np.diag(sig**2), h_cupt, np.zeros(3, bool)))
-    else:
-        ups.append(Update("zupt", np.zeros(3), np.eye(3) * cfg.zupt_sigma**2, h_velocity_nav, np.zeros(3, bool)))
-        s = np.nonzero(meas.station_epoch == j)[0]
-        if s.size and md_ok:
-            s = s[0]
-            ups.append(Update("station", meas.station_pos[s], np.diag(meas.station_sigma[s] ** 2),
-                              lambda X: h_position(X, origin), np.zeros(3, bool)))
-        if cfg.heading_mode == "epoch":
-            z_h, bearing = meas.epoch_heading[j], bool(meas.epoch_heading_is_bearing[j])
-        else:
-            s = np.nonzero(meas.heading_epoch == j)[0]
-            z_h, bearing = (meas.heading[s[0]], bool(meas.heading_is_bearing[s[0]])) if s.size else (np.nan, False)
-        if np.isfinite(z_h):
-            ups.append(Update("heading", np.array([z_h]), np.array([[cfg.heading_sigma**2]]),
-                              lambda X, b=bearing: h_heading(X, b), np.ones(1, bool)))
-    return ups
 
 
 def _stack(ups):
@@ -369,13 +243,13 @@ def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update"):
     ang = np.zeros(z.size, bool) if angles is None else np.asarray(angles, bool)
     zbar = Wm @ Z
     if ang.any():  # angles: mean of residuals about the first sigma point
-        zbar[ang] = Z[0, ang] + Wm @ _wrap(Z[:, ang] - Z[0, ang])
+        zbar[ang] = Z[0, ang] + Wm @ wrap_pi(Z[:, ang] - Z[0, ang])
     dz = Z - zbar
-    dz[:, ang] = _wrap(dz[:, ang])
+    dz[:, ang] = wrap_pi(dz[:, ang])
     Pzz = (dz * Wc[:, None]).T @ dz + R
     Pxz = (d * Wc[:, None]).T @ dz
     nu = z - zbar
-    nu[ang] = _wrap(nu[ang])
+    nu[ang] = wrap_pi(nu[ang])
     Lz = _chol(Pzz, t, name)
     K = np.linalg.solve(Lz.T, np.linalg.solve(Lz, Pxz.T)).T
     Pn = P - K @ Pzz @ K.T
@@ -449,10 +323,10 @@ class EKF:
         Z = h(X)
         z0 = Z[0]
         dZ = Z[1:1 + N_STATES] - Z[1 + N_STATES:]
-        dZ[:, ang] = _wrap(dZ[:, ang])
+        dZ[:, ang] = wrap_pi(dZ[:, ang])
         H = (dZ / (2 * eps[:, None])).T
         nu = z - z0
-        nu[ang] = _wrap(nu[ang])
+        nu[ang] = wrap_pi(nu[ang])
         S = H @ self.P @ H.T + R
         Ls = _chol(S, t, name)
         K = np.linalg.solve(Ls.T, np.linalg.solve(Ls, H @ self.P)).T
@@ -481,9 +355,9 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     """
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress)
-    acfg = meas.config
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
+    table = tabulate(meas, epochs, meas.config)
     out_q = np.empty((n, 4))
     out_v = np.empty((n, 3))
     out_p = np.empty((n, 3))
@@ -497,7 +371,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         # increments k_prev .. k-1 take the state from sample k_prev to sample k
         pd = (imu.dtheta[k_prev - 1], imu.dv[k_prev - 1]) if k_prev > 0 else (np.zeros(3), np.zeros(3))
         filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j])
-        ups = epoch_updates(meas, j, filt.x, origin, acfg)
+        ups = updates_at(table, i, filt.x, origin)
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
         filt.update(ups, meas.t[j])
@@ -510,69 +384,37 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts])
 
 
-def _epoch_tables(meas: Measurements, epochs):
-    """Per-epoch station-fix index and heading (with its bearing flag), as :func:`epoch_updates` picks them."""
-    cfg = meas.config
-    n = meas.t.size
-    fix = np.full(n, -1, np.int64)
-    for s in range(meas.station_epoch.size - 1, -1, -1):  # the first station of an epoch wins
-        if meas.station_epoch[s] >= 0:
-            fix[meas.station_epoch[s]] = s
-    fix[meas.outage] = -1
-    if cfg.heading_mode == "epoch":
-        head = np.asarray(meas.epoch_heading, float).copy()
-        bear = np.asarray(meas.epoch_heading_is_bearing, bool).copy()
-    else:
-        head = np.full(n, np.nan)
-        bear = np.zeros(n, bool)
-        for s in range(meas.heading_epoch.size - 1, -1, -1):
-            if meas.heading_epoch[s] >= 0:
-                head[meas.heading_epoch[s]] = meas.heading[s]
-                bear[meas.heading_epoch[s]] = meas.heading_is_bearing[s]
-    return fix[epochs], head[epochs], bear[epochs]
-
-
 #: epochs per call of the compiled EKF loop (the progress callback runs between calls)
 EKF_CHUNK = 2000
 
 
 def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
-    from . import _ekf
-
-    cfg = meas.config
     fc = filt.cfg
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
-    fix, head, bear = _epoch_tables(meas, epochs)
-    sig_long, sig_lat = velocity_sigmas(cfg)
+    tab = tabulate(meas, epochs, meas.config)
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
-    r0 = earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h)
-    Cen = earth.C_en(origin.lat, origin.lon)
+    r0, Cen = origin_frame(origin)
     out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
            np.empty((n, N_STATES))]
-    counts = np.zeros(len(_ekf.KINDS), np.int64)
+    counts = np.zeros(len(KIND_NAMES), np.int64)
     x = filt.x
-    drilling = (meas.mode == DRILLING)[epochs]
-    md_ok = ~meas.outage[epochs]
+    ep_k = meas.k[epochs].astype(np.int64)
     k_prev = k_start
     for a in range(0, n, EKF_CHUNK):
         b = min(a + EKF_CHUNK, n)
         sl = slice(a, b)
         j_bad, _stage = _ekf.ekf_run(
-            x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev),
-            meas.k[epochs[sl]].astype(np.int64), drilling[sl], md_ok[sl], meas.speed[epochs[sl]],
-            meas.md[epochs[sl]], meas.station_id[epochs[sl]].astype(np.int64), fix[sl], head[sl], bear[sl],
-            meas.station_md, meas.station_pos, meas.station_sigma, meas.station_inc, meas.station_azi,
-            cfg.velocity_form == "vector", bool(cfg.cupt_while_drilling), sig_long, sig_lat, cfg.zupt_sigma,
-            cfg.heading_sigma, cfg.md_sigma, cfg.position_floor, qdiag, _JAC_DELTAS, _JAC_STEP, r0, Cen,
-            filt.coupling == "mid", *(o[sl] for o in out), counts)
+            x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
+            tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
+            r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts)
         if j_bad >= 0:
             j = epochs[a + j_bad]
-            names = "+".join(u.name for u in epoch_updates(meas, j, x, origin, cfg))
-            raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s after {names}")
+            raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
+                                   f"after {tab.names(a + j_bad)}")
         k_prev = meas.k[epochs[b - 1]]
         filt.t = meas.t[epochs[b - 1]]
         if progress is not None:
             progress(b, n)
-    names = {k: int(c) for k, c in zip(_ekf.KINDS, counts) if c}
+    names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
     return Estimates(meas.t[epochs], *out, [names])

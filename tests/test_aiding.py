@@ -9,7 +9,7 @@ error); the velocity RMS of band-limited noise, v = a/(2 pi) sqrt((1/f1 - 1/f2)/
 import numpy as np
 import pytest
 
-from mwd import aiding, imu, magnetics, sensors
+from mwd import aiding, imu, magnetics, sensors, updates
 from mwd.aiding import AidingConfig
 from mwd.kinematics import DRILLING
 
@@ -77,11 +77,11 @@ def test_epoch_headings_cover_the_settled_stops(case1_measurements, case1_refere
                           np.array([[case1_reference.lat[0], case1_reference.lon[0], case1_reference.h[0]]]),
                           np.zeros((1, 3)), np.zeros((1, 3)))
     j = int(np.nonzero(ok)[0][3])
-    names = {u.name for u in filters.epoch_updates(m, j, x, case1_reference.origin, m.config)}
+    names = {u.name for u in updates.epoch_updates(m, j, x, case1_reference.origin, m.config)}
     assert "heading" in names
     from dataclasses import replace
     station_cfg = replace(m.config, heading_mode="station")
-    n_station = sum("heading" in {u.name for u in filters.epoch_updates(m, i, x, case1_reference.origin, station_cfg)}
+    n_station = sum("heading" in {u.name for u in updates.epoch_updates(m, i, x, case1_reference.origin, station_cfg)}
                     for i in np.nonzero(m.mode != DRILLING)[0])
     assert n_station == np.sum(m.heading_epoch >= 0)
     with pytest.raises(ValueError, match="heading_mode"):
@@ -95,7 +95,7 @@ def test_outages_remove_depth_updates(case1_measurements, case1_reference):
     x = filters.NavStates(case1_reference.q_bn[:1], case1_reference.v_n[:1],
                           np.array([[case1_reference.lat[0], case1_reference.lon[0], case1_reference.h[0]]]),
                           np.zeros((1, 3)), np.zeros((1, 3)))
-    names = lambda j: {u.name for u in filters.epoch_updates(m, j, x, case1_reference.origin, m.config)}  # noqa: E731
+    names = lambda j: {u.name for u in updates.epoch_updates(m, j, x, case1_reference.origin, m.config)}  # noqa: E731
     j_in = int(np.nonzero(m.outage & (m.mode == DRILLING))[0][0])
     j_out = int(np.nonzero(~m.outage & (m.mode == DRILLING))[0][0])
     assert names(j_in) == set()

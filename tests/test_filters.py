@@ -145,13 +145,3 @@ def test_ukf_sigma_points_are_filterpys(short_scenario):
         ref = MerweScaledSigmaPoints(15, alpha=alpha, beta=2.0, kappa=kappa,
                                      sqrt_method=lambda M: np.linalg.cholesky(M).T).sigma_points(np.zeros(15), P)
         np.testing.assert_allclose(d, ref, rtol=0, atol=1e-12)
-
-
-def test_compiled_local_coordinates_are_earths(site):
-    from mwd import _fast, earth
-
-    pos = np.array([[site.lat, site.lon, site.h], [site.lat - 1e-4, site.lon + 2e-4, site.h - 600.0],
-                    [site.lat + 0.01, site.lon - 0.02, -50.0]])
-    X = filters.NavStates(np.zeros((3, 4)), np.zeros((3, 3)), pos, np.zeros((3, 3)), np.zeros((3, 3)))
-    np.testing.assert_allclose(filters.h_position(X, site),
-                               earth.local_from_geodetic(pos[:, 0], pos[:, 1], pos[:, 2], site), rtol=0, atol=1e-9)

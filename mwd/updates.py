@@ -1,0 +1,574 @@
+"""Measurement models: the one registry of update kinds (thesis §5.2.5).
+
+Every external measurement the filters use is an *update kind* in
+:data:`KINDS`, in the order the filters stack them at an epoch:
+
+=========  ====  =====================================================  ==============
+kind       rows  measurement model                                      when
+=========  ====  =====================================================  ==============
+velocity   3, 1  body-frame velocity ``C_nb v_n`` (eqs. 5.7-5.8) or     drilling, MD
+                 speed ``|v_n|`` (eqs. 5.5-5.6), from the MD rate
+cupt       3     position minus the MCM position from the last station  drilling, MD,
+                 with the state's own inclination and azimuth           ``cupt_while_
+                 (§5.2.5, method 2)                                     drilling``
+zupt       3     ENU velocity, zero (eq. 5.10)                          stationary
+station    3     North, East, TVD of the station (MCM, method 1)        stationary, MD
+heading    1     azimuth of the tool axis, or the bearing of body z     stationary,
+                 near vertical (eq. 5.9); an angle                      a heading
+=========  ====  =====================================================  ==============
+
+("MD": no communication outage.) Each :class:`UpdateKind` holds, in one
+place, everything the three filter paths need:
+
+* ``tabulate(meas, epochs, cfg)`` - which of the epochs have the update,
+  its measurement ``z``, the tabulated part of its noise variances and the
+  parameters ``aux`` of its model (named by ``params``), as arrays;
+* ``model(X, aux, origin, rows)`` - the NumPy model on a batch of states
+  (sigma points of :class:`mwd.filters.UKF`, the central differences of
+  :class:`mwd.filters.EKF`), ``(m, rows)``;
+* ``noise(x, r, aux)`` - the noise variances ``(rows,)`` at the current
+  estimate ``x`` (most kinds return the tabulated ``r``; the CUPT's depends
+  on the state's attitude);
+* ``angles`` - which rows are angles (residuals wrapped to (-pi, pi]);
+* ``compiled`` and ``compiled_noise`` - the same model and noise for one
+  state, compiled (numba), which :func:`mwd._ekf.ekf_run` calls through
+  :func:`compiled_model` and :func:`compiled_noise`.
+
+:func:`tabulate` stacks the kinds' tables into an :class:`EpochTable`, which
+both the Python filter loop (:func:`updates_at`, building :class:`Update`
+objects) and the compiled EKF loop read; :mod:`mwd._ekf` knows no kind by
+name.
+
+Adding a kind
+-------------
+In this module only: write its ``tabulate``, its NumPy ``model`` (and
+``noise`` if not the tabulated one), its compiled ``compiled`` (and
+``compiled_noise``) with the signatures of the existing kinds; give it the
+next code in the constants below; add a branch for that code to
+:func:`compiled_model` (and to :func:`compiled_noise` if its noise is not
+the tabulated one); append its :class:`UpdateKind` to :data:`KINDS`, whose
+order is the stacking order. Raise :data:`MAX_ROWS` or :data:`N_AUX` if it
+needs more. ``tests/test_updates.py`` then checks its compiled evaluation
+against its NumPy model. The compiled EKF loop is cached by numba with a
+stamp of this file's source, so it is recompiled when this file changes.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from . import _fast, earth
+from ._fast import _ratio_factor, dcm, local_nev
+from ._fast import tool_angles as _inc_azi_tf
+from .aiding import Measurements, mcm_position_sigma
+from .kinematics import DRILLING
+from .survey import direction_nev, dogleg, ratio_factor
+from .units import wrap_2pi
+
+#: most rows of one update kind
+MAX_ROWS = 3
+#: most model parameters of one update kind
+N_AUX = 8
+
+#: kind codes: index in :data:`KINDS`, the stacking order
+VELOCITY, CUPT, ZUPT, STATION, HEADING = 0, 1, 2, 3, 4
+
+_wrap_2pi = njit(cache=True, inline="always")(wrap_2pi)
+
+
+# --------------------------------------------------------------------------
+# shared pieces
+# --------------------------------------------------------------------------
+
+@dataclass
+class Update:
+    """One measurement: ``z`` (nz,), ``R`` (nz, nz), the model ``h(X) -> (m, nz)``, angle mask (nz,)."""
+
+    name: str
+    z: np.ndarray
+    R: np.ndarray
+    h: object
+    angles: np.ndarray
+
+
+@functools.lru_cache(maxsize=8)
+def origin_frame(origin):
+    """ECEF position (m, (3,)) and ECEF-to-ENU rotation ((3, 3)) of a surface location."""
+    return earth.ecef_from_geodetic(origin.lat, origin.lon, origin.h), earth.C_en(origin.lat, origin.lon)
+
+
+def h_velocity_body(X):
+    """Body-frame velocity ``C_nb v_n`` (m, 3), eqs. 5.7-5.8."""
+    return np.einsum("nji,nj->ni", _fast.dcm_batch(X.q), X.v)
+
+
+def h_speed(X):
+    """Speed ``|v_n|`` (m, 1), eq. 5.5."""
+    return np.linalg.norm(X.v, axis=1, keepdims=True)
+
+
+def h_velocity_nav(X):
+    """ENU velocity (m, 3), for the ZUPT (eq. 5.10)."""
+    return X.v.copy()
+
+
+def h_position(X, origin):
+    """North, East, TVD about the surface location (m, 3): :func:`mwd.earth.local_from_geodetic`, compiled."""
+    r0, Cen = origin_frame(origin)
+    return _fast.local_nev_batch(np.ascontiguousarray(X.pos), r0, Cen)
+
+
+def h_heading(X, bearing):
+    """Azimuth of the tool axis, or (``bearing``) the bearing of body z from true north (m, 1), eq. 5.9."""
+    inc, azi, tf = _fast.tool_angles_batch(X.q)
+    return (wrap_2pi(azi + tf) if bearing else azi)[:, None]
+
+
+def h_cupt(X, inc1, azi1, d_md, p_s, origin):
+    """Position minus the MCM position (m, 3) from a station ``p_s`` (N, E, TVD, m) at inclination
+    ``inc1`` and azimuth ``azi1`` (rad), ``d_md`` (m) behind, with each state's own inclination and
+    azimuth (§5.2.5, method 2): the constraint ``pos(x) - MCM(x) = 0``."""
+    t1 = direction_nev(inc1, azi1)
+    inc, azi, _ = _fast.tool_angles_batch(X.q)
+    b = dogleg(inc1, azi1, inc, azi)
+    mcm = p_s + 0.5 * d_md * ratio_factor(b)[:, None] * (t1 + direction_nev(inc, azi))
+    return h_position(X, origin) - mcm
+
+
+def velocity_sigmas(cfg):
+    """Standard deviations (m/s) of the MD-based velocity update along and across the tool axis.
+
+    Along: the MD reading noise differenced over one epoch (at least 2 mm/s); across: the
+    lateral-velocity sigma; both with the drilling vibration's velocity added.
+    """
+    vib2 = cfg.vibration_velocity**2
+    sig_long = math.sqrt(max(math.sqrt(2) * cfg.md_white * cfg.update_rate, 2e-3) ** 2 + vib2)
+    sig_lat = math.sqrt(cfg.lateral_velocity_sigma**2 + vib2)
+    return sig_long, sig_lat
+
+
+def _modes(meas, epochs):
+    return (meas.mode == DRILLING)[epochs], ~meas.outage[epochs]
+
+
+def _blank(n, rows, naux=0):
+    return np.full((n, rows), np.nan), np.full((n, rows), np.nan), np.full((n, naux), np.nan)
+
+
+def tabulated_noise(x, r, aux):
+    """The tabulated noise variances ``r`` (rows,), whatever the state."""
+    return r
+
+
+@njit(cache=True, inline="always")
+def _tabulated_noise_c(q, r_tab, aux, nr, Rd, m, C):
+    for a in range(nr):
+        Rd[m + a] = r_tab[a]
+
+
+# --------------------------------------------------------------------------
+# velocity from the MD rate (drilling)
+# --------------------------------------------------------------------------
+
+def _velocity_rows(cfg):
+    return 3 if cfg.velocity_form == "vector" else 1
+
+
+def _velocity_table(meas, epochs, cfg):
+    drilling, md_ok = _modes(meas, epochs)
+    n = epochs.size
+    sig_long, sig_lat = velocity_sigmas(cfg)
+    speed = meas.speed[epochs]
+    if cfg.velocity_form == "vector":
+        z = np.column_stack([np.zeros(n), speed, np.zeros(n)])
+        r = np.tile([sig_lat**2, sig_long**2, sig_lat**2], (n, 1))
+    else:
+        z = speed[:, None].astype(float)
+        r = np.full((n, 1), sig_long**2)
+    return drilling & md_ok, z, r, np.empty((n, 0))
+
+
+def _velocity_model(X, aux, origin, rows):
+    return h_velocity_body(X) if rows == 3 else h_speed(X)
+
+
+@njit(cache=True, inline="always")
+def _velocity_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    dcm(q, C)
+    if nr == 3:  # body-frame velocity C_nb v_n
+        for a in range(3):
+            Zi[r + a] = C[0, a] * v[0] + C[1, a] * v[1] + C[2, a] * v[2]
+    else:
+        Zi[r] = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+
+
+# --------------------------------------------------------------------------
+# CUPT while drilling: MCM from the last station
+# --------------------------------------------------------------------------
+
+def _cupt_table(meas, epochs, cfg):
+    drilling, md_ok = _modes(meas, epochs)
+    n = epochs.size
+    avail = drilling & md_ok & bool(cfg.cupt_while_drilling)
+    z, r, aux = _blank(n, 3, 8)
+    if avail.any():
+        j = epochs[avail]
+        s = meas.station_id[j]
+        z[avail] = 0.0
+        r[avail] = meas.station_sigma[s] ** 2
+        aux[avail, 0] = meas.station_inc[s]
+        aux[avail, 1] = meas.station_azi[s]
+        aux[avail, 2] = meas.md[j] - meas.station_md[s]
+        aux[avail, 3:6] = meas.station_pos[s]
+        aux[avail, 6] = cfg.md_sigma
+        aux[avail, 7] = cfg.position_floor
+    return avail, z, r, aux
+
+
+def _cupt_model(X, aux, origin, rows):
+    return h_cupt(X, aux[0], aux[1], aux[2], aux[3:6], origin)
+
+
+def _cupt_noise(x, r, aux):
+    # the MCM's standard deviation (§5.2.5) at the estimate's own inclination and azimuth
+    inc1, azi1 = aux[0], aux[1]
+    inc, azi, _ = _fast.tool_angles_batch(x.q)
+    inc2, azi2 = float(inc[0]), float(azi[0])
+    beta = np.asarray(dogleg(inc1, azi1, inc2, azi2))
+    sig = mcm_position_sigma(inc1, azi1, inc2, azi2, beta, aux[6], aux[7])
+    return np.sqrt(sig**2 + r) ** 2
+
+
+@njit(cache=True, inline="always")
+def _dogleg_c(i1, a1, i2, a2):
+    s = math.sin(0.5 * (i2 - i1)) ** 2 + math.sin(i1) * math.sin(i2) * math.sin(0.5 * (a2 - a1)) ** 2
+    s = min(max(s, 0.0), 1.0)
+    return 2.0 * math.asin(math.sqrt(s))
+
+
+@njit(cache=True, inline="always")
+def _cupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    inc1, azi1, d_md = aux[0], aux[1], aux[2]
+    t1 = (math.sin(inc1) * math.cos(azi1), math.sin(inc1) * math.sin(azi1), math.cos(inc1))
+    inc, azi, tf = _inc_azi_tf(q, C)
+    b = _dogleg_c(inc1, azi1, inc, azi)
+    f = 0.5 * d_md * _ratio_factor(b)
+    local_nev(pos[0], pos[1], pos[2], r0, Cen, tmp)
+    t2 = (math.sin(inc) * math.cos(azi), math.sin(inc) * math.sin(azi), math.cos(inc))
+    for a in range(3):
+        Zi[r + a] = tmp[a] - (aux[3 + a] + f * (t1[a] + t2[a]))
+
+
+@njit(cache=True, inline="always")
+def _cupt_noise_c(q, r_tab, aux, nr, Rd, m, C):
+    inc1, azi1, md_sigma, pos_floor = aux[0], aux[1], aux[6], aux[7]
+    inc2, azi2, _ = _inc_azi_tf(q, C)
+    rf = 0.5 * _ratio_factor(_dogleg_c(inc1, azi1, inc2, azi2))
+    t1 = (math.sin(inc1) * math.cos(azi1), math.sin(inc1) * math.sin(azi1), math.cos(inc1))
+    t2 = (math.sin(inc2) * math.cos(azi2), math.sin(inc2) * math.sin(azi2), math.cos(inc2))
+    for a in range(3):
+        sig2 = (rf * (t1[a] + t2[a]) * md_sigma) ** 2 + pos_floor ** 2
+        Rd[m + a] = sig2 + r_tab[a]
+
+
+# --------------------------------------------------------------------------
+# ZUPT (stationary)
+# --------------------------------------------------------------------------
+
+def _zupt_table(meas, epochs, cfg):
+    drilling, _ = _modes(meas, epochs)
+    n = epochs.size
+    return ~drilling, np.zeros((n, 3)), np.full((n, 3), cfg.zupt_sigma**2), np.empty((n, 0))
+
+
+def _zupt_model(X, aux, origin, rows):
+    return h_velocity_nav(X)
+
+
+@njit(cache=True, inline="always")
+def _zupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    for a in range(3):
+        Zi[r + a] = v[a]
+
+
+# --------------------------------------------------------------------------
+# station coordinates (stationary)
+# --------------------------------------------------------------------------
+
+def _first_per_epoch(epoch_of, n):
+    """Index of the first item at each of ``n`` epochs (-1 where none), from ``epoch_of`` (s,), -1 = none."""
+    first = np.full(n, -1, np.int64)
+    for s in range(epoch_of.size - 1, -1, -1):
+        if epoch_of[s] >= 0:
+            first[epoch_of[s]] = s
+    return first
+
+
+def _station_table(meas, epochs, cfg):
+    drilling, md_ok = _modes(meas, epochs)
+    n = epochs.size
+    fix = _first_per_epoch(meas.station_epoch, meas.t.size)[epochs]
+    avail = ~drilling & md_ok & (fix >= 0)
+    z, r, aux = _blank(n, 3)
+    z[avail] = meas.station_pos[fix[avail]]
+    r[avail] = meas.station_sigma[fix[avail]] ** 2
+    return avail, z, r, aux
+
+
+def _station_model(X, aux, origin, rows):
+    return h_position(X, origin)
+
+
+@njit(cache=True, inline="always")
+def _station_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    local_nev(pos[0], pos[1], pos[2], r0, Cen, tmp)
+    for a in range(3):
+        Zi[r + a] = tmp[a]
+
+
+# --------------------------------------------------------------------------
+# magnetometer heading (stationary)
+# --------------------------------------------------------------------------
+
+def _heading_table(meas, epochs, cfg):
+    drilling, _ = _modes(meas, epochs)
+    n = epochs.size
+    if cfg.heading_mode == "epoch":
+        head = np.asarray(meas.epoch_heading, float)[epochs]
+        bear = np.asarray(meas.epoch_heading_is_bearing, bool)[epochs]
+    else:
+        s = _first_per_epoch(meas.heading_epoch, meas.t.size)[epochs]
+        ok = s >= 0
+        head = np.full(n, np.nan)
+        bear = np.zeros(n, bool)
+        head[ok] = np.asarray(meas.heading, float)[s[ok]]
+        bear[ok] = np.asarray(meas.heading_is_bearing, bool)[s[ok]]
+    avail = ~drilling & np.isfinite(head)
+    z, r, aux = _blank(n, 1, 1)
+    z[avail, 0] = head[avail]
+    r[avail, 0] = cfg.heading_sigma**2
+    aux[avail, 0] = bear[avail]
+    return avail, z, r, aux
+
+
+def _heading_model(X, aux, origin, rows):
+    return h_heading(X, bool(aux[0]))
+
+
+@njit(cache=True, inline="always")
+def _heading_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    inc, azi, tf = _inc_azi_tf(q, C)
+    Zi[r] = _wrap_2pi(azi + tf) if aux[0] != 0.0 else azi
+
+
+# --------------------------------------------------------------------------
+# the registry
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class UpdateKind:
+    """One kind of update: its name, code, rows, angle rows, model parameters, tables, models and noise.
+
+    Attributes
+    ----------
+    name : str
+        The name in the filters' update counts and divergence messages.
+    code : int
+        Index in :data:`KINDS` (the stacking order) and in the compiled dispatch.
+    rows : callable
+        ``rows(cfg) -> int``: number of measured components for an
+        :class:`mwd.aiding.AidingConfig` (at most :data:`MAX_ROWS`).
+    angles : tuple of bool
+        Per row (the first ``rows`` apply): the component is an angle (rad).
+    params : tuple of str
+        Names of the model parameters ``aux`` (at most :data:`N_AUX`).
+    tabulate : callable
+        ``tabulate(meas, epochs, cfg) -> (avail (n,), z (n, rows), r (n, rows), aux (n, len(params)))``.
+    model : callable
+        ``model(X, aux, origin, rows) -> (m, rows)`` on a batch of ``m`` states.
+    noise : callable
+        ``noise(x, r, aux) -> (rows,)`` variances at the estimate ``x`` (a batch of 1).
+    compiled, compiled_noise : numba functions
+        One state: ``compiled(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)`` writes the
+        model into ``Zi[r:r + nr]``; ``compiled_noise(q, r_tab, aux, nr, Rd, m, C)`` the
+        variances into ``Rd[m:m + nr]`` (``C`` (3, 3), ``tmp`` (3,) scratch).
+    """
+
+    name: str
+    code: int
+    rows: Callable
+    angles: tuple
+    params: tuple
+    tabulate: Callable
+    model: Callable
+    compiled: object
+    noise: Callable = tabulated_noise
+    compiled_noise: object = _tabulated_noise_c
+
+
+#: the update kinds, in the order the filters stack them at an epoch
+KINDS = (
+    UpdateKind("velocity", VELOCITY, _velocity_rows, (False,) * 3, (), _velocity_table, _velocity_model,
+               _velocity_c),
+    UpdateKind("cupt", CUPT, lambda cfg: 3, (False,) * 3,
+               ("inc1", "azi1", "d_md", "north_s", "east_s", "tvd_s", "md_sigma", "position_floor"),
+               _cupt_table, _cupt_model, _cupt_c, _cupt_noise, _cupt_noise_c),
+    UpdateKind("zupt", ZUPT, lambda cfg: 3, (False,) * 3, (), _zupt_table, _zupt_model, _zupt_c),
+    UpdateKind("station", STATION, lambda cfg: 3, (False,) * 3, (), _station_table, _station_model, _station_c),
+    UpdateKind("heading", HEADING, lambda cfg: 1, (True,), ("bearing",), _heading_table, _heading_model,
+               _heading_c),
+)
+#: names of :data:`KINDS`, in order
+KIND_NAMES = tuple(k.name for k in KINDS)
+N_KINDS = len(KINDS)
+
+for _i, _k in enumerate(KINDS):
+    if _k.code != _i:
+        raise RuntimeError(f"mwd.updates: kind {_k.name!r} has code {_k.code} at index {_i} of KINDS")
+    if len(_k.params) > N_AUX or len(_k.angles) > MAX_ROWS:
+        raise RuntimeError(f"mwd.updates: kind {_k.name!r} needs more than N_AUX parameters or MAX_ROWS rows")
+
+
+def kind(name) -> UpdateKind:
+    """The registered :class:`UpdateKind` called ``name``; ValueError for a name not in :data:`KINDS`."""
+    for k in KINDS:
+        if k.name == name:
+            return k
+    raise ValueError(f"update kind: {name!r} is not registered in mwd.updates (known: {', '.join(KIND_NAMES)})")
+
+
+@njit(cache=True)
+def compiled_model(code, q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
+    """The compiled model of kind ``code`` at one state, into ``Zi[r:r + nr]`` (one branch per kind)."""
+    if code == VELOCITY:
+        _velocity_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)
+    elif code == CUPT:
+        _cupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)
+    elif code == ZUPT:
+        _zupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)
+    elif code == STATION:
+        _station_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)
+    elif code == HEADING:
+        _heading_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp)
+    else:
+        raise ValueError("update kind: no compiled model for this code in mwd.updates.compiled_model")
+
+
+@njit(cache=True)
+def compiled_noise(code, q, r_tab, aux, nr, Rd, m, C):
+    """The compiled noise variances of kind ``code`` at one state, into ``Rd[m:m + nr]``."""
+    if code == CUPT:
+        _cupt_noise_c(q, r_tab, aux, nr, Rd, m, C)
+    elif 0 <= code < N_KINDS:
+        _tabulated_noise_c(q, r_tab, aux, nr, Rd, m, C)
+    else:
+        raise ValueError("update kind: no compiled noise for this code in mwd.updates.compiled_noise")
+
+
+@njit(cache=True)
+def compiled_model_batch(code, q, v, pos, aux, r0, Cen, nr):
+    """:func:`compiled_model` of states ``q`` (m, 4), ``v`` (m, 3), ``pos`` (m, 3): (m, nr)."""
+    m = q.shape[0]
+    out = np.empty((m, nr))
+    C = np.empty((3, 3))
+    tmp = np.empty(3)
+    for i in range(m):
+        compiled_model(code, q[i], v[i], pos[i], aux, r0, Cen, out[i], 0, nr, C, tmp)
+    return out
+
+
+@njit(cache=True)
+def compiled_noise_one(code, q, r_tab, aux, nr):
+    """:func:`compiled_noise` at one attitude ``q`` (4,): (nr,)."""
+    out = np.empty(nr)
+    C = np.empty((3, 3))
+    compiled_noise(code, q, r_tab, aux, nr, out, 0, C)
+    return out
+
+
+# --------------------------------------------------------------------------
+# tables of the epochs
+# --------------------------------------------------------------------------
+
+@dataclass
+class EpochTable:
+    """The updates of ``n`` epochs, per kind of :data:`KINDS` (``K`` kinds), as the filter loops read them.
+
+    ``avail`` (n, K) bool: the epoch has the update; ``z`` (n, K, MAX_ROWS)
+    the measurements, ``r`` (n, K, MAX_ROWS) the tabulated noise variances
+    and ``aux`` (n, K, N_AUX) the model parameters (NaN where unused);
+    ``rows`` (K,) int64 rows per kind; ``angles`` (K, MAX_ROWS) bool.
+    """
+
+    avail: np.ndarray
+    z: np.ndarray
+    r: np.ndarray
+    aux: np.ndarray
+    rows: np.ndarray
+    angles: np.ndarray
+
+    def names(self, i):
+        """The kinds available at epoch ``i`` joined by ``+``, as in divergence messages."""
+        return "+".join(KIND_NAMES[c] for c in np.nonzero(self.avail[i])[0])
+
+
+def tabulate(meas: Measurements, epochs, cfg) -> EpochTable:
+    """Tabulate the updates of ``meas`` at epoch indices ``epochs`` for aiding configuration ``cfg``."""
+    epochs = np.asarray(epochs, dtype=np.int64)
+    n, K = epochs.size, len(KINDS)
+    avail = np.zeros((n, K), bool)
+    z = np.full((n, K, MAX_ROWS), np.nan)
+    r = np.full((n, K, MAX_ROWS), np.nan)
+    aux = np.full((n, K, N_AUX), np.nan)
+    rows = np.zeros(K, np.int64)
+    angles = np.zeros((K, MAX_ROWS), bool)
+    for c, k in enumerate(KINDS):
+        nr = k.rows(cfg)
+        rows[c] = nr
+        angles[c, :nr] = k.angles[:nr]
+        a, zk, rk, xk = k.tabulate(meas, epochs, cfg)
+        avail[:, c] = a
+        z[:, c, :nr] = zk
+        r[:, c, :nr] = rk
+        aux[:, c, :xk.shape[1]] = xk
+    return EpochTable(avail, z, r, aux, rows, angles)
+
+
+def updates_at(table: EpochTable, i: int, x, origin) -> list:
+    """The :class:`Update` list of epoch ``i`` of ``table`` for the current estimate ``x`` (a batch of 1)."""
+    ups = []
+    for c in np.nonzero(table.avail[i])[0]:
+        k = KINDS[c]
+        nr = int(table.rows[c])
+        aux = table.aux[i, c]
+        R = np.diag(k.noise(x, table.r[i, c, :nr], aux))
+        h = functools.partial(k.model, aux=aux, origin=origin, rows=nr)
+        ups.append(Update(k.name, table.z[i, c, :nr].copy(), R, h, table.angles[c, :nr].copy()))
+    return ups
+
+
+def epoch_updates(meas: Measurements, j: int, x, origin, cfg) -> list:
+    """The updates available at epoch ``j`` of ``meas`` for the current estimate ``x`` and aiding ``cfg``."""
+    return updates_at(tabulate(meas, [j], cfg), 0, x, origin)
+
+
+def make_update(name, z, R, origin=None, **params) -> Update:
+    """An :class:`Update` of the registered kind ``name`` with measurement ``z`` (rows,), covariance
+    ``R`` (rows, rows) and the kind's model parameters by name (see :attr:`UpdateKind.params`);
+    ``origin`` the surface location for kinds that use positions."""
+    k = kind(name)
+    z = np.atleast_1d(np.asarray(z, dtype=float))
+    R = np.atleast_2d(np.asarray(R, dtype=float))
+    if z.ndim != 1 or not 1 <= z.size <= MAX_ROWS or R.shape != (z.size, z.size):
+        raise ValueError(f"{name}: z {z.shape} and R {R.shape} must be (rows,) and (rows, rows)")
+    if set(params) != set(k.params):
+        raise ValueError(f"{name}: model parameters {sorted(params)} must be {list(k.params)}")
+    aux = np.array([float(params[p]) for p in k.params])
+    h = functools.partial(k.model, aux=aux, origin=origin, rows=z.size)
+    return Update(name, z, R, h, np.array(k.angles[:z.size], bool))
