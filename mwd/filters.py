@@ -15,7 +15,7 @@ through the radii of curvature. The mean of sigma points is taken as
 ``X_0 [+] sum_i W_i (X_i [-] X_0)``, exact to first order in the spread.
 
 UKF. Sigma points and weights are filterpy's
-(:class:`filterpy.kalman.MerweScaledSigmaPoints`). Each
+(:class:`filterpy.kalman.MerweScaledSigmaPoints`), written out. Each
 filter cycle all 31 sigma points are propagated together through the
 compiled mechanization (:func:`mwd.strapdown.propagate_batch`), each with
 its own sensor biases; measurement models are the nonlinear ones of §5.2.5,
@@ -167,20 +167,32 @@ def _chol(P, t, what):
     return L
 
 
+def merwe_weights(n, alpha, beta, kappa):
+    """Mean and covariance weights ``Wm``, ``Wc`` (2n+1,) of Merwe's scaled sigma points.
+
+    filterpy's :class:`filterpy.kalman.MerweScaledSigmaPoints` weights, written out: with
+    ``lambda = alpha^2 (n + kappa) - n``, ``W_i = 1 / (2 (n + lambda))`` for ``i > 0``,
+    ``Wm_0 = lambda / (n + lambda)`` and ``Wc_0 = Wm_0 + 1 - alpha^2 + beta``.
+    """
+    lambda_ = alpha**2 * (n + kappa) - n
+    c = .5 / (n + lambda_)
+    Wc = np.full(2 * n + 1, c)
+    Wm = np.full(2 * n + 1, c)
+    Wc[0] = lambda_ / (n + lambda_) + (1 - alpha**2 + beta)
+    Wm[0] = lambda_ / (n + lambda_)
+    return Wm, Wc
+
+
 class UKF:
     """The thesis' 15-state UKF with the mechanization as its process model."""
 
     name = "ukf"
 
     def __init__(self, x0: NavStates, fcfg: FilterConfig):
-        from filterpy.kalman import MerweScaledSigmaPoints
-
         self.x = x0.copy()
         self.P = np.diag(np.asarray(fcfg.p0, float) ** 2)
         self.cfg = fcfg
-        self.points = MerweScaledSigmaPoints(N_STATES, alpha=fcfg.alpha, beta=fcfg.beta, kappa=fcfg.kappa,
-                                             sqrt_method=lambda P: _chol(P, self.t, self.last).T)
-        self.Wm, self.Wc = self.points.Wm, self.points.Wc
+        self.Wm, self.Wc = merwe_weights(N_STATES, fcfg.alpha, fcfg.beta, fcfg.kappa)
         self._lambda = fcfg.alpha**2 * (N_STATES + fcfg.kappa) - N_STATES
         self.t = 0.0
         self.last = "initialisation"

@@ -129,7 +129,7 @@ def test_compiled_ekf_reports_divergence_with_time_and_update(short_scenario):
         scenarios.run(scn, "ukf")
 
 
-def test_ukf_sigma_points_are_filterpys(short_scenario):
+def test_ukf_sigma_points_and_weights_are_filterpys(short_scenario):
     from filterpy.kalman import MerweScaledSigmaPoints
 
     rng = np.random.default_rng(4)
@@ -145,3 +145,6 @@ def test_ukf_sigma_points_are_filterpys(short_scenario):
         ref = MerweScaledSigmaPoints(15, alpha=alpha, beta=2.0, kappa=kappa,
                                      sqrt_method=lambda M: np.linalg.cholesky(M).T).sigma_points(np.zeros(15), P)
         np.testing.assert_allclose(d, ref, rtol=0, atol=1e-12)
+        pts = MerweScaledSigmaPoints(15, alpha=alpha, beta=2.0, kappa=kappa)
+        np.testing.assert_array_equal(f.Wm, pts.Wm)
+        np.testing.assert_array_equal(f.Wc, pts.Wc)
