@@ -40,10 +40,6 @@ from . import magnetics
 from .kinematics import DRILLING, Reference
 from .units import DEG
 
-#: update names, as they appear in :attr:`Measurements.kinds`
-UPDATE_KINDS = ("velocity", "cupt", "zupt", "heading", "station")
-
-
 @dataclass(frozen=True)
 class AidingConfig:
     """Accuracy and timing of the external measurements (Table 5-3 defaults).
