@@ -41,16 +41,19 @@ name.
 
 Adding a kind
 -------------
-In this module only: write its ``tabulate``, its NumPy ``model`` (and
-``noise`` if not the tabulated one), its compiled ``compiled`` (and
-``compiled_noise``) with the signatures of the existing kinds; give it the
-next code in the constants below; add a branch for that code to
-:func:`compiled_model` (and to :func:`compiled_noise` if its noise is not
-the tabulated one); append its :class:`UpdateKind` to :data:`KINDS`, whose
-order is the stacking order. Raise :data:`MAX_ROWS` or :data:`N_AUX` if it
-needs more. ``tests/test_updates.py`` then checks its compiled evaluation
-against its NumPy model. The compiled EKF loop is cached by numba with a
-stamp of this file's source, so it is recompiled when this file changes.
+In this module only: give it the next kind code (the constants ``VELOCITY``
+... ``HEADING`` below); write its ``tabulate`` and NumPy ``model`` (and
+``noise``, if its noise is not the tabulated one) and their compiled
+one-state counterparts with the signatures of the existing kinds; add a
+branch for its code to :func:`compiled_model` (and to :func:`compiled_noise`
+if its noise is not the tabulated one); append its :class:`UpdateKind` to
+:data:`KINDS`, whose order is the stacking order. Raise :data:`MAX_ROWS` or
+:data:`N_AUX` if it needs more. ``tests/test_updates.py`` then checks its
+compiled model and noise against the NumPy ones, and
+``tests/test_filters.py`` the compiled EKF against the Python one with it
+among the updates. numba caches a function by its own file, so
+:mod:`mwd._ekf` builds its loop with a stamp of this file's source: the loop
+is recompiled (about a minute) when this file changes.
 """
 
 from __future__ import annotations
@@ -381,9 +384,10 @@ class UpdateKind:
         The name in the filters' update counts and divergence messages.
     code : int
         Index in :data:`KINDS` (the stacking order) and in the compiled dispatch.
+    sizes : tuple of int
+        The numbers of measured components the model can have (at most :data:`MAX_ROWS`).
     rows : callable
-        ``rows(cfg) -> int``: number of measured components for an
-        :class:`mwd.aiding.AidingConfig` (at most :data:`MAX_ROWS`).
+        ``rows(cfg) -> int``: the one of ``sizes`` for an :class:`mwd.aiding.AidingConfig`.
     angles : tuple of bool
         Per row (the first ``rows`` apply): the component is an angle (rad).
     params : tuple of str
@@ -402,6 +406,7 @@ class UpdateKind:
 
     name: str
     code: int
+    sizes: tuple
     rows: Callable
     angles: tuple
     params: tuple
@@ -414,15 +419,18 @@ class UpdateKind:
 
 #: the update kinds, in the order the filters stack them at an epoch
 KINDS = (
-    UpdateKind("velocity", VELOCITY, _velocity_rows, (False,) * 3, (), _velocity_table, _velocity_model,
-               _velocity_c),
-    UpdateKind("cupt", CUPT, lambda cfg: 3, (False,) * 3,
-               ("inc1", "azi1", "d_md", "north_s", "east_s", "tvd_s", "md_sigma", "position_floor"),
-               _cupt_table, _cupt_model, _cupt_c, _cupt_noise, _cupt_noise_c),
-    UpdateKind("zupt", ZUPT, lambda cfg: 3, (False,) * 3, (), _zupt_table, _zupt_model, _zupt_c),
-    UpdateKind("station", STATION, lambda cfg: 3, (False,) * 3, (), _station_table, _station_model, _station_c),
-    UpdateKind("heading", HEADING, lambda cfg: 1, (True,), ("bearing",), _heading_table, _heading_model,
-               _heading_c),
+    UpdateKind("velocity", VELOCITY, sizes=(3, 1), rows=_velocity_rows, angles=(False,) * 3, params=(),
+               tabulate=_velocity_table, model=_velocity_model, compiled=_velocity_c),
+    UpdateKind("cupt", CUPT, sizes=(3,), rows=lambda cfg: 3, angles=(False,) * 3,
+               params=("inc1", "azi1", "d_md", "north_s", "east_s", "tvd_s", "md_sigma", "position_floor"),
+               tabulate=_cupt_table, model=_cupt_model, compiled=_cupt_c,
+               noise=_cupt_noise, compiled_noise=_cupt_noise_c),
+    UpdateKind("zupt", ZUPT, sizes=(3,), rows=lambda cfg: 3, angles=(False,) * 3, params=(),
+               tabulate=_zupt_table, model=_zupt_model, compiled=_zupt_c),
+    UpdateKind("station", STATION, sizes=(3,), rows=lambda cfg: 3, angles=(False,) * 3, params=(),
+               tabulate=_station_table, model=_station_model, compiled=_station_c),
+    UpdateKind("heading", HEADING, sizes=(1,), rows=lambda cfg: 1, angles=(True,), params=("bearing",),
+               tabulate=_heading_table, model=_heading_model, compiled=_heading_c),
 )
 #: names of :data:`KINDS`, in order
 KIND_NAMES = tuple(k.name for k in KINDS)
@@ -431,8 +439,9 @@ N_KINDS = len(KINDS)
 for _i, _k in enumerate(KINDS):
     if _k.code != _i:
         raise RuntimeError(f"mwd.updates: kind {_k.name!r} has code {_k.code} at index {_i} of KINDS")
-    if len(_k.params) > N_AUX or len(_k.angles) > MAX_ROWS:
-        raise RuntimeError(f"mwd.updates: kind {_k.name!r} needs more than N_AUX parameters or MAX_ROWS rows")
+    if len(_k.params) > N_AUX or max(_k.sizes) > MAX_ROWS or len(_k.angles) < max(_k.sizes):
+        raise RuntimeError(f"mwd.updates: kind {_k.name!r}: more parameters than N_AUX, more rows than "
+                           "MAX_ROWS, or fewer angle flags than rows")
 
 
 def kind(name) -> UpdateKind:
@@ -530,6 +539,8 @@ def tabulate(meas: Measurements, epochs, cfg) -> EpochTable:
     angles = np.zeros((K, MAX_ROWS), bool)
     for c, k in enumerate(KINDS):
         nr = k.rows(cfg)
+        if nr not in k.sizes:
+            raise ValueError(f"{k.name}: {nr} rows for this aiding configuration, not one of {k.sizes}")
         rows[c] = nr
         angles[c, :nr] = k.angles[:nr]
         a, zk, rk, xk = k.tabulate(meas, epochs, cfg)
@@ -565,8 +576,8 @@ def make_update(name, z, R, origin=None, **params) -> Update:
     k = kind(name)
     z = np.atleast_1d(np.asarray(z, dtype=float))
     R = np.atleast_2d(np.asarray(R, dtype=float))
-    if z.ndim != 1 or not 1 <= z.size <= MAX_ROWS or R.shape != (z.size, z.size):
-        raise ValueError(f"{name}: z {z.shape} and R {R.shape} must be (rows,) and (rows, rows)")
+    if z.ndim != 1 or z.size not in k.sizes or R.shape != (z.size, z.size):
+        raise ValueError(f"{name}: z {z.shape} and R {R.shape} must be (rows,) and (rows, rows) with rows in {k.sizes}")
     if set(params) != set(k.params):
         raise ValueError(f"{name}: model parameters {sorted(params)} must be {list(k.params)}")
     aux = np.array([float(params[p]) for p in k.params])

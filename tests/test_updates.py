@@ -31,15 +31,13 @@ def _random_aux(rng, kind):
     return np.array([values[p] for p in kind.params])
 
 
-def _rows(kind):
-    return sorted({kind.rows(AidingConfig(velocity_form=f)) for f in ("vector", "magnitude")})
-
-
 def test_the_registry_is_the_stacking_order_with_one_angle():
     assert updates.KIND_NAMES == ("velocity", "cupt", "zupt", "station", "heading")
     assert [k.code for k in updates.KINDS] == list(range(updates.N_KINDS))
     assert [k.name for k in updates.KINDS if any(k.angles)] == ["heading"]
-    assert _rows(updates.kind("velocity")) == [1, 3]
+    velocity = updates.kind("velocity")
+    assert [velocity.rows(AidingConfig(velocity_form=f)) for f in ("vector", "magnitude")] == [3, 1]
+    assert velocity.sizes == (3, 1)
 
 
 @pytest.mark.parametrize("name", updates.KIND_NAMES)
@@ -47,7 +45,7 @@ def test_compiled_model_and_noise_are_the_numpy_ones(site, name):
     kind = updates.kind(name)
     rng = np.random.default_rng(kind.code)
     r0, Cen = updates.origin_frame(site)
-    for rows in _rows(kind):
+    for rows in kind.sizes:
         for trial in range(4):
             X = _random_states(rng, site)
             aux = _random_aux(rng, kind)
@@ -75,6 +73,8 @@ def test_kinds_unknown_to_the_registry_are_refused(site):
         updates.make_update("heading", [0.1], [[1e-4]])
     with pytest.raises(ValueError, match=r"zupt: z \(2,\) and R \(3, 3\)"):
         updates.make_update("zupt", np.zeros(2), np.eye(3))
+    with pytest.raises(ValueError, match=r"zupt: z \(1,\) and R \(1, 1\) .* rows in \(3,\)"):
+        updates.make_update("zupt", [0.0], [[1.0]])
     # a code without a branch in the compiled dispatch is an error, not a silent zero
     X = _random_states(np.random.default_rng(0), site, 1)
     r0, Cen = updates.origin_frame(site)
