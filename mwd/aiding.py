@@ -41,10 +41,6 @@ from .kinematics import DRILLING, Reference
 from .survey import direction_nev, dogleg, ratio_factor
 from .units import DEG
 
-#: update names, as they appear in :attr:`Measurements.kinds`
-UPDATE_KINDS = ("velocity", "cupt", "zupt", "heading", "station")
-
-
 @dataclass(frozen=True)
 class AidingConfig:
     """Accuracy and timing of the external measurements (Table 5-3 defaults).
