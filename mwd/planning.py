@@ -55,7 +55,7 @@ import yaml
 
 from .attitude import VERTICAL_EPS, borehole_frame_nev
 from .earth import SurfaceLocation, local_from_geodetic
-from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction
+from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction, listing_grid
 from .units import DEG, DLS_COURSE_LENGTH, LENGTH_UNIT, check_length_units
 
 #: design types, as plan files spell them
@@ -236,10 +236,7 @@ class PlannedWell:
         """
         if step is None:
             step = DLS_COURSE_LENGTH[self.units]
-        step = float(step)
-        if not np.isfinite(step) or step <= 0:
-            raise ValueError(f"step: {step!r} must be a positive length")
-        grid = np.arange(0.0, self.td, step)
+        grid = listing_grid(0.0, self.td, step)
         md = np.unique(np.concatenate([grid, [self.td], list(self.points.values())]))
         inc, azi, pos, _ = self.survey.at(md)
         labels = []

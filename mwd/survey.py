@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .files import read_csv_columns
 from .units import DEG, DLS_COURSE_LENGTH, check_length_units
 
 #: names of the survey methods, as the command line spells them
@@ -44,6 +45,8 @@ RF_SERIES_LIMIT = 0.02
 #: Mercury method's default survey-tool length, in metres and in feet (a
 #: 15 ft / 4.57 m instrument section; give the real one when it is known)
 MERCURY_TOOL_LENGTH = {"m": 4.572, "ft": 15.0}
+#: most rows a resampled listing may have (a 1 cm step over 100 km)
+MAX_LISTING_ROWS = 10_000_000
 
 
 class SurveyError(ValueError):
@@ -212,7 +215,8 @@ def validate_listing(md, inc_deg, azi_deg, source="survey"):
     """Check a listing given in degrees; raise :class:`SurveyError` naming row and column.
 
     Rows are counted from 1 (the first station). Checks: finite numbers, MD
-    strictly increasing, inclination within [0, 180] degrees.
+    strictly increasing with finite course lengths (no overflow), inclination
+    within [0, 180] degrees.
     """
     cols = {"MD": np.asarray(md, dtype=float), "Inc": np.asarray(inc_deg, dtype=float),
             "Azi": np.asarray(azi_deg, dtype=float)}
@@ -230,12 +234,61 @@ def validate_listing(md, inc_deg, azi_deg, source="survey"):
     if bad.any():
         k = int(np.argmax(bad))
         raise SurveyError(f"{source}, row {k + 1}, column Inc: {cols['Inc'][k]:g} deg is outside [0, 180]")
-    d = np.diff(cols["MD"])
+    with np.errstate(over="ignore", invalid="ignore"):
+        d = np.diff(cols["MD"])
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0)) + 1
         raise SurveyError(
             f"{source}, row {k + 1}, column MD: {cols['MD'][k]:g} does not increase from {cols['MD'][k - 1]:g}"
         )
+    if not np.all(np.isfinite(d)):
+        k = int(np.argmax(~np.isfinite(d))) + 1
+        raise SurveyError(f"{source}, row {k + 1}, column MD: the course from {cols['MD'][k - 1]:g} to "
+                          f"{cols['MD'][k]:g} is longer than a floating-point number can hold")
+
+
+def check_listing_step(md_start, md_end, step, name="step"):
+    """Check a listing interval; return the number of rows it gives from ``md_start`` to ``md_end``.
+
+    Parameters
+    ----------
+    md_start, md_end : float
+        First and last depth (listing units), ``md_end >= md_start``.
+    step : float
+        Interval (listing units), positive.
+    name : str
+        The step's name in messages (an option or key, e.g. ``"--step"``).
+
+    Returns
+    -------
+    int
+        Rows of :func:`listing_grid` at most (the grid plus the last depth).
+
+    Raises
+    ------
+    ValueError
+        For a step that is not a positive number, or one that would give
+        more than :data:`MAX_LISTING_ROWS` rows (the message gives the
+        count and the limit).
+    """
+    step = float(step)
+    if not np.isfinite(step) or step <= 0:
+        raise ValueError(f"{name}: {step!r} must be a positive length")
+    with np.errstate(over="ignore"):
+        rows = np.floor((float(md_end) - float(md_start)) / step) + 2
+    if not rows <= MAX_LISTING_ROWS:
+        raise ValueError(f"{name}: {step:g} over MD {md_start:g} to {md_end:g} would list {rows:,.0f} rows, more "
+                         f"than the limit of {MAX_LISTING_ROWS:,}; use a longer step")
+    return int(rows)
+
+
+def listing_grid(md_start, md_end, step, name="step"):
+    """Depths every ``step`` from ``md_start`` below ``md_end``, plus ``md_end``: a listing's rows.
+
+    Checked first by :func:`check_listing_step` (same parameters).
+    """
+    check_listing_step(md_start, md_end, step, name)
+    return np.unique(np.append(np.arange(md_start, md_end, float(step)), md_end))
 
 
 @dataclass
@@ -370,10 +423,7 @@ class Survey:
 
     def _grid(self, step):
         """Depths every ``step`` from the first station, plus the last station."""
-        step = float(step)
-        if not np.isfinite(step) or step <= 0:
-            raise ValueError(f"step: {step!r} must be a positive length")
-        return np.unique(np.append(np.arange(self.md[0], self.md[-1], step), self.md[-1]))
+        return listing_grid(self.md[0], self.md[-1], step)
 
     def resample(self, step):
         """Listing every ``step`` along the minimum-curvature arcs from the first station.
@@ -411,39 +461,16 @@ def read_survey_csv(path, units="m", tie_on=None) -> Survey:
     """Read a CSV listing with columns MD, Inc, Azi (degrees; MD in ``units``).
 
     Column names are matched ignoring case and surrounding spaces; other
-    columns are ignored. Raises :class:`SurveyError` naming the file, row and
-    column of the first problem.
+    columns are ignored (see :func:`mwd.files.read_csv_columns`; rows are
+    data rows counted from 1). Raises :class:`SurveyError` naming the file,
+    row and column of the first problem.
     """
     check_length_units(units)
-    path = Path(path)
     try:
-        df = pd.read_csv(path, skipinitialspace=True)
-    except FileNotFoundError:
-        raise SurveyError(f"{path}: no such file") from None
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise SurveyError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
-    cols = _match_columns(df, SURVEY_COLUMNS, path)
-    values = {}
-    for name in SURVEY_COLUMNS:
-        col = df[cols[name]]
-        num = pd.to_numeric(col, errors="coerce")
-        bad = num.isna() & col.notna()
-        if bad.any():
-            k = int(np.argmax(bad.to_numpy()))
-            raise SurveyError(f"{path}, row {k + 1}, column {name}: {col.iloc[k]!r} is not a number")
-        values[name] = num.to_numpy(dtype=float)
-    validate_listing(values["MD"], values["Inc"], values["Azi"], source=str(path))
+        values = read_csv_columns(path, SURVEY_COLUMNS)
+    except ValueError as exc:
+        raise SurveyError(str(exc)) from None
     return Survey.from_degrees(values["MD"], values["Inc"], values["Azi"], units, tie_on, source=str(path))
-
-
-def _match_columns(df, wanted, path):
-    lower = {str(c).strip().lower(): c for c in df.columns}
-    cols = {}
-    for name in wanted:
-        if name.lower() not in lower:
-            raise SurveyError(f"{path}: missing column {name} (found: {', '.join(map(str, df.columns)) or 'none'})")
-        cols[name] = lower[name.lower()]
-    return cols
 
 
 def write_survey_csv(survey_or_frame, path, float_format="%.6f"):

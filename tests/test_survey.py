@@ -268,3 +268,14 @@ def test_csv_round_trip_and_errors(tmp_path):
     bad.write_text("md , INC, azi\n0,0,0\n10,abc,0\n")
     with pytest.raises(SurveyError, match=r"bad.csv, row 2, column Inc: 'abc' is not a number"):
         survey.read_survey_csv(bad)
+
+
+def test_listing_step_limit_gives_the_row_count():
+    assert survey.check_listing_step(0.0, 100.0, 30.0) == 5  # 0, 30, 60, 90 and the last depth
+    assert len(survey.listing_grid(0.0, 100.0, 30.0)) == 5
+    with pytest.raises(ValueError, match=r"--step: 1e-06 over MD 0 to 100 would list 100,000,002 rows, more than "
+                                         r"the limit of 10,000,000"):
+        survey.check_listing_step(0.0, 100.0, 1e-6, "--step")
+    s = Survey.from_degrees([0, 1e300], [0, 0], [0, 0])
+    with pytest.raises(ValueError, match="step: 30 over MD 0 to 1e\\+300 would list"):
+        s.listing(step=30)
