@@ -39,6 +39,41 @@ from .units import DEG
 SPEED_OPTIONS = {1: 0.05, 2: 0.1, 3: 0.2}
 #: drilling modes in :attr:`Reference.mode`
 STATIONARY, DRILLING = 0, 1
+#: most samples a reference trajectory may have (about 140 h at 100 Hz; a sample of a
+#: simulated run takes some 600 bytes, so this is about 30 GB)
+MAX_SAMPLES = 50_000_000
+#: most stands a schedule may drill
+MAX_STANDS = 1_000_000
+#: rule and unit of every :class:`DrillingSchedule` field
+SCHEDULE_FIELDS = {
+    "speed": ("positive", "m/s"), "stand_length": ("positive", "m"), "stop_duration": ("non-negative", "s"),
+    "accel": ("positive", "m/s^2"), "toolface_rate": ("non-negative", "rad/s"),
+    "initial_stationary": ("non-negative", "s"), "final_stationary": ("non-negative", "s"),
+    "rate_hz": ("positive", "Hz"), "initial_toolface": ("finite", "rad"),
+}
+
+_RULES = {"positive": lambda x: x > 0, "non-negative": lambda x: x >= 0, "finite": lambda x: True}
+
+
+class ScheduleError(ValueError):
+    """A drilling schedule that cannot be used.
+
+    Attributes
+    ----------
+    fields : tuple of str
+        The :class:`DrillingSchedule` fields at fault, so that a caller can
+        name them as its user gave them (a command-line option, a key).
+    rule : str
+        What was wrong, in words without the field names (e.g. ``"must be a
+        positive number"``).
+    """
+
+    def __init__(self, message, fields, rule):
+        super().__init__(message)
+        self.fields = tuple(fields)
+        self.rule = rule
+
+
 #: columns written by :meth:`Reference.to_frame`, with units in the names
 REFERENCE_COLUMNS = (
     "t_s", "md_m", "md_rate_mps", "lat_deg", "lon_deg", "h_m", "north_m", "east_m", "tvd_m",
@@ -86,16 +121,11 @@ class DrillingSchedule:
     initial_toolface: float = 0.0
 
     def __post_init__(self):
-        for name in ("speed", "stand_length", "accel", "rate_hz"):
+        for name, (rule, unit) in SCHEDULE_FIELDS.items():
             v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}: must be a positive number, got {v!r}")
-        for name in ("stop_duration", "initial_stationary", "final_stationary", "toolface_rate"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}: must be a non-negative number, got {v!r}")
-        if not np.isfinite(self.initial_toolface):
-            raise ValueError(f"initial_toolface: must be finite, got {self.initial_toolface!r}")
+            if not (isinstance(v, (int, float, np.number)) and np.isfinite(v) and _RULES[rule](v)):
+                text = f"must be a {rule} number ({unit})"
+                raise ScheduleError(f"{name}: {text}, got {v!r}", (name,), text)
 
     @classmethod
     def from_speed_option(cls, option: int, **kwargs) -> "DrillingSchedule":
@@ -146,6 +176,11 @@ def motion_profile(md_start: float, md_end: float, schedule: DrillingSchedule) -
     if not (np.isfinite(md_start) and np.isfinite(md_end) and md_end > md_start):
         raise ValueError(f"md: the drilled interval [{md_start!r}, {md_end!r}] is empty")
     s = schedule
+    stands = np.ceil((md_end - md_start) / s.stand_length)
+    if not stands <= MAX_STANDS:
+        text = (f"drilling {md_end - md_start:g} m in stands of {s.stand_length:g} m needs {stands:,.0f} stands, "
+                f"more than the limit of {MAX_STANDS:,}")
+        raise ScheduleError(f"stand_length: {text}", ("stand_length",), text)
     t0, md0, v0, a, mode = [0.0], [md_start], [0.0], [0.0], [STATIONARY]
     st_md, st_t0, st_t1 = [md_start], [0.0], [s.initial_stationary]
     t, md = s.initial_stationary, md_start
@@ -175,6 +210,28 @@ def motion_profile(md_start: float, md_end: float, schedule: DrillingSchedule) -
     stations.index.name = "station"
     return MotionProfile(np.array(t0), np.array(md0), np.array(v0), np.array(a), np.array(mode, dtype=np.int8),
                          float(t), stations)
+
+
+def sample_count(profile: MotionProfile, schedule: DrillingSchedule) -> int:
+    """Samples of the reference trajectory of ``profile`` at the schedule's rate, checked against the limit.
+
+    ``floor(t_end * rate_hz) + 1`` samples, from ``t = 0`` to the end of the
+    final stop.
+
+    Raises
+    ------
+    ScheduleError
+        With ``fields = ("speed", "rate_hz")`` when the count exceeds
+        :data:`MAX_SAMPLES`; the message gives the count, the duration and
+        the limit.
+    """
+    n = np.floor(profile.t_end * schedule.rate_hz + 1e-9) + 1
+    if not n <= MAX_SAMPLES:
+        text = (f"the run would last {profile.t_end / 3600:,.1f} h and need {n:,.0f} samples, more than the limit of "
+                f"{MAX_SAMPLES:,}; raise the speed or lower the rate")
+        raise ScheduleError(f"speed {schedule.speed:g} m/s, rate_hz {schedule.rate_hz:g} Hz: {text}",
+                            ("speed", "rate_hz"), text)
+    return int(n)
 
 
 def _C_en_batch(lat, lon):  # numpy reference for the compiled kernel (tests)
@@ -281,7 +338,7 @@ def reference_trajectory(survey_m: Survey, schedule: DrillingSchedule, origin: S
     md_start = float(survey_m.md[0] if md_start is None else md_start)
     md_end = float(survey_m.md[-1] if md_end is None else md_end)
     prof = motion_profile(md_start, md_end, schedule)
-    n = int(np.floor(prof.t_end * schedule.rate_hz + 1e-9)) + 1
+    n = sample_count(prof, schedule)
     t = np.arange(n) / schedule.rate_hz
     md, md_rate, md_acc, mode = prof.evaluate(t)
     md = np.clip(md, md_start, md_end)

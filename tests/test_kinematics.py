@@ -112,3 +112,26 @@ def test_planner_well_equals_the_geometric_construction(s_well):
     md = np.linspace(0, ref.md[-1], 500)
     np.testing.assert_allclose(s_well.md[-1], ref.md[-1], atol=1e-9)
     np.testing.assert_allclose(s_well.at(md)[2], ref.at(md)[2], atol=1e-8)
+
+
+def test_schedule_errors_name_the_fields(s_well, site):
+    with pytest.raises(kinematics.ScheduleError, match=r"toolface_rate: must be a non-negative number \(rad/s\)") as e:
+        DrillingSchedule(toolface_rate=-1.0)
+    assert e.value.fields == ("toolface_rate",) and e.value.rule == "must be a non-negative number (rad/s)"
+    with pytest.raises(kinematics.ScheduleError, match="rate_hz"):
+        DrillingSchedule(rate_hz="fast")
+
+
+def test_runs_too_long_are_refused_before_allocating(s_well, site):
+    # 803.09 m at 1e-7 m/s: 8.03e9 s of drilling plus 26 stops of 300 s, 600 s at the start and 300 s at TD
+    slow = DrillingSchedule(speed=1e-7)
+    prof = kinematics.motion_profile(s_well.md[0], s_well.md[-1], slow)
+    with pytest.raises(kinematics.ScheduleError, match=r"need 803,088,707,028 samples, more than the limit") as e:
+        kinematics.reference_trajectory(s_well, slow, site)
+    assert e.value.fields == ("speed", "rate_hz")
+    assert prof.t_end == pytest.approx((s_well.md[-1] - s_well.md[0]) / 1e-7 + 26 * 300 + 900, rel=1e-6)
+    with pytest.raises(kinematics.ScheduleError, match=r"stand_length: .* 803,087,837,028 stands"):
+        kinematics.motion_profile(s_well.md[0], s_well.md[-1], DrillingSchedule(stand_length=1e-9))
+    fast = DrillingSchedule(speed=0.2)
+    n = kinematics.sample_count(kinematics.motion_profile(s_well.md[0], s_well.md[-1], fast), fast)
+    assert n == len(kinematics.reference_trajectory(s_well, fast, site))
