@@ -193,6 +193,32 @@ def C_en(lat, lon):
     return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
 
 
+def normalize_longitude_deg(lon_deg, name="lon_deg"):
+    """Longitude in degrees in [-180, 180] from one in [-180, 180] or [0, 360].
+
+    Longitudes east of 180 deg become negative (west): ``190 -> -170``,
+    ``360 -> 0``; ``180`` stays ``180``. Works on floats and arrays.
+
+    Parameters
+    ----------
+    lon_deg : float or array
+        Longitude (deg, east positive), in [-180, 360].
+    name : str
+        The longitude's name in messages (an option or key).
+
+    Raises
+    ------
+    ValueError
+        For a value that is not finite or lies outside [-180, 360].
+    """
+    lon = np.asarray(lon_deg, dtype=float)
+    bad = ~(np.isfinite(lon) & (lon >= -180.0) & (lon <= 360.0))
+    if bad.any():
+        raise ValueError(f"{name}: {float(lon[bad].flat[0])!r} is outside [-180, 360] degrees")
+    out = np.where(lon > 180.0, lon - 360.0, lon)
+    return float(out) if out.ndim == 0 else out
+
+
 @dataclass(frozen=True)
 class SurfaceLocation:
     """The surface location (well reference point) that local coordinates refer to.
@@ -211,10 +237,14 @@ class SurfaceLocation:
 
     @classmethod
     def from_degrees(cls, lat_deg: float, lon_deg: float, h_m: float = 0.0) -> "SurfaceLocation":
-        """Build from latitude and longitude in degrees, checking their ranges."""
-        for name, val, lim in (("lat_deg", lat_deg, 90.0), ("lon_deg", lon_deg, 180.0)):
-            if not np.isfinite(val) or abs(val) > lim:
-                raise ValueError(f"{name}: {val!r} is outside [-{lim:g}, {lim:g}] degrees")
+        """Build from latitude and longitude in degrees, checking their ranges.
+
+        Longitude may be given in [-180, 180] or in [0, 360] (east of 180 deg
+        as the NOAA and BGS tables give it); see :func:`normalize_longitude_deg`.
+        """
+        if not np.isfinite(lat_deg) or abs(lat_deg) > 90.0:
+            raise ValueError(f"lat_deg: {lat_deg!r} is outside [-90, 90] degrees")
+        lon_deg = normalize_longitude_deg(lon_deg)
         if not np.isfinite(h_m):
             raise ValueError(f"h_m: {h_m!r} is not a finite height")
         return cls(np.deg2rad(lat_deg), np.deg2rad(lon_deg), float(h_m))

@@ -100,8 +100,28 @@ class MagneticField:
                    float(np.linalg.norm(b)))
 
 
+def _off_pole(lat_deg):
+    """Latitude(s) in degrees with +-90 moved one floating-point step toward the equator.
+
+    At a geographic pole the field's north and east components are those of
+    the limit along the given meridian (see :func:`igrf_field`); one step of
+    1.4e-14 deg (1.6 nm) off the pole gives that limit to rounding, where
+    the model's east component is 0/0 on the pole itself.
+    """
+    lat = np.asarray(lat_deg, dtype=float)
+    out = np.where(np.abs(lat) == 90.0, np.copysign(np.nextafter(90.0, 0.0), lat), lat)
+    return float(out) if out.ndim == 0 else out
+
+
 def igrf_field(lat, lon, h, date) -> MagneticField:
     """IGRF-14 field at geodetic latitude, longitude (rad), ellipsoidal height (m) and date.
+
+    At a geographic pole (latitude +-90 deg) north and east are not set by
+    the place alone. This module takes them as the limit approached along
+    the meridian of the given longitude, which is also the local ENU frame
+    :func:`mwd.earth.C_en` builds there. Dip and total field do not depend
+    on that choice; the declination does: at the north pole it grows by
+    1 deg per degree of longitude, at the south pole it falls by 1 deg.
 
     Raises ValueError for a date outside 1900-2030 or a position off the
     globe.
@@ -116,7 +136,7 @@ def igrf_field(lat, lon, h, date) -> MagneticField:
         raise ValueError(f"lon: {lon_deg!r} deg is outside [-360, 360]")
     if not (np.isfinite(h) and -1e4 < h < 1e7):
         raise ValueError(f"height_m: {h!r} is not a height between -10 km and 10,000 km")
-    Be, Bn, Bu = ppigrf.igrf(lon_deg, lat_deg, h / 1000.0, _dt.datetime(d.year, d.month, d.day))
+    Be, Bn, Bu = ppigrf.igrf(lon_deg, _off_pole(lat_deg), h / 1000.0, _dt.datetime(d.year, d.month, d.day))
     return MagneticField.from_nev([float(np.ravel(Bn)[0]), float(np.ravel(Be)[0]), -float(np.ravel(Bu)[0])])
 
 
@@ -124,7 +144,8 @@ def igrf_nev(lat, lon, h, date) -> np.ndarray:
     """IGRF-14 field (nT) as North, East, Vertical-down at arrays of positions (rad, rad, m), ``(n, 3)``.
 
     One evaluation for all positions (the model file is read once); the same
-    values as :func:`igrf_field` point by point, and the same checks.
+    values as :func:`igrf_field` point by point (the poles included), and
+    the same checks.
     """
     import ppigrf
 
@@ -141,7 +162,7 @@ def igrf_nev(lat, lon, h, date) -> np.ndarray:
     bad = ~(np.isfinite(h) & (h > -1e4) & (h < 1e7))
     if bad.any():
         raise ValueError(f"height_m: {float(h[bad][0])!r} is not a height between -10 km and 10,000 km")
-    Be, Bn, Bu = ppigrf.igrf(lon_deg, lat_deg, h / 1000.0, _dt.datetime(d.year, d.month, d.day))
+    Be, Bn, Bu = ppigrf.igrf(lon_deg, _off_pole(lat_deg), h / 1000.0, _dt.datetime(d.year, d.month, d.day))
     return np.column_stack([np.ravel(Bn), np.ravel(Be), -np.ravel(Bu)])
 
 

@@ -92,3 +92,15 @@ def test_surface_location_rejects_bad_input():
         earth.SurfaceLocation.from_degrees(91, 0)
     with pytest.raises(ValueError, match="lon_deg: nan"):
         earth.SurfaceLocation.from_degrees(0, float("nan"))
+
+
+def test_longitudes_east_of_180_are_accepted():
+    assert earth.normalize_longitude_deg(190.0) == -170.0
+    assert earth.normalize_longitude_deg(360.0) == 0.0 and earth.normalize_longitude_deg(180.0) == 180.0
+    np.testing.assert_array_equal(earth.normalize_longitude_deg(np.array([-180.0, 0.0, 245.9752])),
+                                  [-180.0, 0.0, 245.9752 - 360.0])
+    a = earth.SurfaceLocation.from_degrees(51.2123, 245.9752, 1119.0)
+    assert a.lon == pytest.approx(earth.SurfaceLocation.from_degrees(51.2123, -114.0248, 1119.0).lon, abs=1e-15)
+    for bad in (-181.0, 360.5, float("inf")):
+        with pytest.raises(ValueError, match="lon_deg: .* is outside \\[-180, 360\\] degrees"):
+            earth.SurfaceLocation.from_degrees(0.0, bad)

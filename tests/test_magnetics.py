@@ -124,3 +124,26 @@ def test_igrf_nev_is_igrf_field_point_by_point():
                                    rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="lat: 95"):
         mag.igrf_nev(np.deg2rad([10.0, 95.0]), lon[:2], h[:2], "2018-01-01")
+
+
+@pytest.mark.parametrize("row", [r for r in IGRF14_CHECK if r[3] > 180])
+def test_check_values_east_of_180_through_a_surface_location(row):
+    # the IGRF-14 check table gives longitudes from 0 to 360 deg
+    year, alt, colat, lon, X, Y, Z = row
+    loc = SurfaceLocation.from_degrees(90 - colat, lon, alt * 1000.0)
+    assert loc.lon < 0
+    np.testing.assert_allclose(mag.field_at(loc, _date(year)).b_nev, [X, Y, Z], atol=0.5)
+
+
+def test_field_at_the_poles_is_the_limit_along_the_meridian():
+    import warnings
+
+    for lat in (90.0, -90.0):
+        for lon in (0.0, 30.0):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                pole = mag.igrf_field(lat * DEG, lon * DEG, 0.0, "2020-01-01")
+            near = mag.igrf_field((lat - np.sign(lat) * 1e-7) * DEG, lon * DEG, 0.0, "2020-01-01")
+            np.testing.assert_allclose(pole.b_nev, near.b_nev, atol=1e-3)  # 1e-7 deg is 1 cm
+            b = mag.igrf_nev(np.array([lat, 45.0]) * DEG, np.array([lon, lon]) * DEG, [0.0, 0.0], "2020-01-01")
+            np.testing.assert_allclose(b[0], pole.b_nev, atol=1e-9)
