@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from . import attitude, earth
-from .units import DEG
+from .units import DEG, wrap_pi
 
 #: RMS table columns, as ``rms.csv`` names them (Table 5-7 layout)
 RMS_COLUMNS = ("lat_m", "lon_m", "height_m", "vn_mps", "ve_mps", "vd_mps", "inclination_deg", "toolface_deg",
@@ -39,8 +39,29 @@ THESIS_EKF = {
 def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
     """Errors of the estimates at their epochs, columns as :data:`RMS_COLUMNS` plus ``t_s``.
 
-    Rows where the true inclination is below ``min_inclination`` carry NaN
-    in the toolface and azimuth columns.
+    Parameters
+    ----------
+    ref : mwd.kinematics.Reference
+        The true motion.
+    est : mwd.filters.Estimates
+        The filter's estimates; each epoch is compared with the reference
+        sample at its time.
+    min_inclination : float
+        Inclination (rad) below which azimuth and gravity toolface are not
+        compared.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per epoch: ``t_s`` (s), position errors (m), velocity errors
+        (m/s), attitude errors (deg, wrapped to (-180, 180]). Rows where the
+        true inclination is below ``min_inclination`` carry NaN in the
+        toolface and azimuth columns. A run that never reaches
+        ``min_inclination`` (a vertical well) is compared by the package's
+        zero-inclination rule (:mod:`mwd.attitude`) instead: azimuth is 0 in
+        both, so its error is 0, and the toolface is the bearing of body
+        ``z`` from north, so the toolface column holds the error of that
+        bearing (the heading error).
     """
     k = np.searchsorted(ref.t, est.t - 1e-9)
     pos = earth.local_from_geodetic(est.pos[:, 0], est.pos[:, 1], est.pos[:, 2], ref.origin)
@@ -50,14 +71,21 @@ def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
     C_true = ref.C_bn(k)
     i_e, a_e, t_e = attitude.inc_azi_tf_from_C_bn(C_est)
     i_t, a_t, t_t = attitude.inc_azi_tf_from_C_bn(C_true)
-    wrap = lambda x: (np.pi - np.mod(np.pi - x, 2 * np.pi)) / DEG  # noqa: E731
     ok = i_t >= min_inclination
+    if ok.any():
+        d_tf = np.where(ok, wrap_pi(t_e - t_t) / DEG, np.nan)
+        d_azi = np.where(ok, wrap_pi(a_e - a_t) / DEG, np.nan)
+    else:
+        # bearing of body z: the third column of C_bn holds its East, North, Up components
+        bz_e, bz_t = (np.arctan2(C[:, 0, 2], C[:, 1, 2]) for C in (C_est, C_true))
+        d_tf = wrap_pi(bz_e - bz_t) / DEG
+        d_azi = np.zeros(k.size)
     return pd.DataFrame({
         "t_s": est.t, "lat_m": d_pos[:, 0], "lon_m": d_pos[:, 1], "height_m": -d_pos[:, 2],
         "vn_mps": d_v[:, 1], "ve_mps": d_v[:, 0], "vd_mps": -d_v[:, 2],
         "inclination_deg": (i_e - i_t) / DEG,
-        "toolface_deg": np.where(ok, wrap(t_e - t_t), np.nan),
-        "azimuth_deg": np.where(ok, wrap(a_e - a_t), np.nan),
+        "toolface_deg": d_tf,
+        "azimuth_deg": d_azi,
     })
 
 

@@ -40,3 +40,28 @@ def test_outage_growth():
     g = metrics.outage_growth(e, [(100.0, 160.0)])
     assert g.loc[0, "largest inside (m)"] == pytest.approx(5.9)
     assert g.loc[0, "at start (m)"] == pytest.approx(0.05)
+
+
+def test_vertical_well_errors_follow_the_zero_inclination_rule(site):
+    # a well that never leaves the vertical: the estimate's body z points 2 deg clockwise of the truth and is
+    # tilted by 0.5 deg; by mwd.attitude's rule azimuth is 0 and the toolface is the bearing of body z
+    from mwd import attitude, kinematics
+    from mwd.units import DEG
+
+    ref = kinematics.stationary_reference(site, 20.0, rate_hz=10.0, azimuth=30 * DEG)
+    k = np.arange(0, len(ref), 10)
+    q = attitude.quat_from_inc_azi_tf(np.full(k.size, 0.5 * DEG), np.full(k.size, 40 * DEG),
+                                      np.full(k.size, 352 * DEG))
+    est = filters.Estimates(ref.t[k], q, ref.v_n[k], np.column_stack([ref.lat[k], ref.lon[k], ref.h[k]]),
+                            np.zeros((k.size, 3)), np.zeros((k.size, 3)), np.zeros((k.size, 15)))
+    e = metrics.navigation_errors(ref, est)
+    # the tilted body z: h cos T + r sin T at I = 0.5, A = 40, T = -8 deg; its bearing is nearly A + T = 32 deg
+    i, a, t = 0.5 * DEG, 40 * DEG, -8 * DEG
+    z = np.cos(t) * np.array([np.cos(i) * np.cos(a), np.cos(i) * np.sin(a)]) + np.sin(t) * np.array(
+        [-np.sin(a), np.cos(a)])
+    expected = np.degrees(np.arctan2(z[1], z[0])) - 30.0
+    np.testing.assert_allclose(e.toolface_deg, expected, atol=1e-9)
+    assert abs(expected - 2.0) < 1e-3
+    np.testing.assert_array_equal(e.azimuth_deg, 0.0)
+    assert metrics.rms(e).toolface_deg == pytest.approx(abs(expected))
+    assert e.inclination_deg.to_numpy() == pytest.approx(0.5)
