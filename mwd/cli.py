@@ -26,11 +26,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import magnetics, survey
-from .earth import SurfaceLocation
-from .units import DEG
+from . import files, imu, kinematics, magnetics, metrics, planning, plots, scenarios, survey
+from .earth import SurfaceLocation, normalize_longitude_deg
+from .filters import STATE_NAMES
+from .units import DEG, LENGTH_UNIT
 
 EXIT_BAD_INPUT = 2
+#: exit status after Ctrl-C (128 + SIGINT), as shells report it
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -51,40 +54,53 @@ def _floats(text, n, name):
     return vals
 
 
+def _location(lat, lon, height_m):
+    """The surface location of the ``--lat``, ``--lon``, ``--height-m`` options (longitude -180..360)."""
+    lon = normalize_longitude_deg(lon, "--lon")
+    if not (np.isfinite(lat) and abs(lat) <= 90):
+        raise ValueError(f"--lat: {lat!r} is outside [-90, 90] degrees")
+    if not np.isfinite(height_m):
+        raise ValueError(f"--height-m: {height_m!r} is not a finite height")
+    return SurfaceLocation.from_degrees(lat, lon, height_m)
+
+
+def _check_finite(frame, path, what):
+    """ValueError naming the first non-finite cell of a computed ``frame`` (rows from 1, as the file's)."""
+    bad = files.first_non_finite(frame)
+    if bad is not None:
+        row, col = bad
+        raise ValueError(f"{path}, row {row}: the {what} {col} is not a finite number (it overflows); the "
+                         "numbers in the file are too large")
+
+
 def _cmd_survey(args):
     tie_on = _floats(args.tie_on, 3, "--tie-on") if args.tie_on is not None else None
     s = survey.read_survey_csv(args.file, units=args.units, tie_on=tie_on)
     tool_length = args.tool_length
     if args.method == "mercury" and tool_length is None:
         tool_length = survey.MERCURY_TOOL_LENGTH[args.units]
-    if args.step is not None and (not np.isfinite(args.step) or args.step <= 0):
-        raise ValueError(f"--step: {args.step!r} must be a positive length")
-    df = s.listing(method=args.method, tool_length=tool_length, step=args.step)
+    if args.step is not None:
+        survey.check_listing_step(s.md[0], s.md[-1], args.step, "--step")
+    with np.errstate(over="ignore", invalid="ignore"):
+        df = s.listing(method=args.method, tool_length=tool_length, step=args.step)
+    _check_finite(df, args.file, "listing row's" if args.step is not None else "computed")
     return df.to_csv(index=False, float_format="%.4f", lineterminator="\n")
 
 
 def _read_sensor_file(path):
-    path = Path(path)
-    try:
-        df = pd.read_csv(path, skipinitialspace=True)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such file") from None
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
-    cols = survey._match_columns(df, magnetics.SENSOR_COLUMNS, path)
-    out = np.empty((len(df), 6))
+    """Accelerometer (m/s^2) and magnetometer (nT) readings ``(n, 3)`` each, from a CSV file."""
+    cols = files.read_csv_columns(path, magnetics.SENSOR_COLUMNS)
+    out = np.column_stack([cols[name] for name in magnetics.SENSOR_COLUMNS])
     for j, name in enumerate(magnetics.SENSOR_COLUMNS):
-        num = pd.to_numeric(df[cols[name]], errors="coerce").to_numpy(dtype=float)
-        bad = ~np.isfinite(num)
+        bad = ~np.isfinite(out[:, j])
         if bad.any():
             k = int(np.argmax(bad))
-            raise ValueError(f"{path}, row {k + 1}, column {name}: {df[cols[name]].iloc[k]!r} is not a finite number")
-        out[:, j] = num
-    if len(df) == 0:
+            raise ValueError(f"{path}, row {k + 1}, column {name}: {out[k, j]!r} is not a finite number")
+    if len(out) == 0:
         raise ValueError(f"{path}: no rows")
     f_b, B_b = out[:, :3], out[:, 3:]
     for vec, name in ((f_b, "fx/fy/fz"), (B_b, "Bx/By/Bz")):
-        zero = np.linalg.norm(vec, axis=1) == 0
+        zero = ~np.any(vec != 0.0, axis=1)
         if zero.any():
             k = int(np.argmax(zero))
             raise ValueError(f"{path}, row {k + 1}, columns {name}: the vector is zero, no direction can be found")
@@ -96,10 +112,12 @@ def _cmd_sensor_survey(args):
     geo = [args.lat, args.lon, args.date]
     if any(v is not None for v in geo + [args.height_m]) and any(v is None for v in geo):
         raise ValueError("--lat, --lon and --date: give all three (and optionally --height-m) for a true azimuth")
-    inc, azi_m, tf = magnetics.survey_from_readings(f_b, B_b)
+    with np.errstate(over="ignore", invalid="ignore"):
+        inc, azi_m, tf = magnetics.survey_from_readings(f_b, B_b)
     df = pd.DataFrame({"Inc": inc / DEG, "AziMag": azi_m / DEG, "Toolface": tf / DEG})
+    _check_finite(df, args.file, "computed")
     if args.lat is not None:
-        loc = SurfaceLocation.from_degrees(args.lat, args.lon, args.height_m or 0.0)
+        loc = _location(args.lat, args.lon, args.height_m or 0.0)
         field = magnetics.field_at(loc, args.date)
         # in a vertical hole azimuth is undefined and reported 0 (true or magnetic)
         df["AziTrue"] = np.where(inc == 0.0, 0.0, magnetics.true_azimuth(azi_m, field.declination) / DEG)
@@ -107,7 +125,7 @@ def _cmd_sensor_survey(args):
 
 
 def _cmd_magnetic(args):
-    loc = SurfaceLocation.from_degrees(args.lat, args.lon, args.height_m)
+    loc = _location(args.lat, args.lon, args.height_m)
     field = magnetics.field_at(loc, args.date)
     buf = io.StringIO()
     pd.DataFrame({"declination_deg": [field.declination / DEG], "dip_deg": [field.dip / DEG],
@@ -117,78 +135,67 @@ def _cmd_magnetic(args):
 
 
 def _cmd_plan(args):
-    from . import planning
-
     well = planning.load_plan(args.file)
-    if args.step is not None and (not np.isfinite(args.step) or args.step <= 0):
-        raise ValueError(f"--step: {args.step!r} must be a positive length")
+    if args.step is not None:
+        survey.check_listing_step(0.0, well.td, args.step, "--step")
     return well.listing(args.step).to_csv(index=False, float_format="%.4f", lineterminator="\n")
 
 
-def _write_atomically(frames, out_dir):
-    """Write ``{name: DataFrame}`` as CSV files into ``out_dir`` without ever leaving a partial file."""
-    import os
-    import tempfile
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    done = []
-    try:
-        for name, df in frames.items():
-            fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{name}.", suffix=".tmp")
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-            with os.fdopen(fd, "w", newline="") as fh:
-                df.to_csv(fh, index=False, float_format="%.10g", lineterminator="\n")
-            done.append((tmp, out_dir / name))
-        for tmp, final in done:
-            os.replace(tmp, final)
-    finally:
-        for tmp, _ in done:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-    return [str(final) for _, final in done]
-
-
-def _cmd_trajectory(args):
-    from . import imu, kinematics, planning
-    from .units import LENGTH_UNIT
-
-    well = planning.load_plan(args.file)
-    if well.surface is None:
-        raise ValueError(f"{args.file}: a trajectory needs the surface location (surface_lat, surface_lon, "
-                         "surface_elevation)")
+def _schedule_from_options(args, md_start, md_end):
+    """The trajectory command's :class:`~mwd.kinematics.DrillingSchedule`; errors name the options."""
     if args.speed_option is not None:
         speed = kinematics.SPEED_OPTIONS.get(args.speed_option)
         if speed is None:
             raise ValueError(f"--speed-option: {args.speed_option} is not one of {sorted(kinematics.SPEED_OPTIONS)}")
+        speed_opt = ("--speed-option", args.speed_option, "")
     else:
         speed = args.speed
-    kw = {"speed": speed, "stop_duration": args.stop_s, "rate_hz": args.rate,
-          "toolface_rate": args.toolface_rate_deg_s * DEG, "initial_stationary": args.initial_s}
-    for name, val in kw.items():
-        if val is None or not np.isfinite(val):
-            raise ValueError(f"--{name}: {val!r} is not a finite number")
-    sched = kinematics.DrillingSchedule(**kw)
-    ref = kinematics.reference_trajectory(well.survey_m(), sched, well.surface)
-    data = imu.ideal_imu(ref)
-    imu_df = data.to_frame()
-    if args.date is not None:
-        b = imu.ideal_magnetometer(ref, args.date)[1:]
-        for j, ax in enumerate("xyz"):
-            imu_df[f"mag_{ax}_nT"] = b[:, j]
-    files = _write_atomically({"reference.csv": ref.to_frame(), "imu.csv": imu_df}, args.out)
+        speed_opt = ("--speed", args.speed, " m/s")
+    # schedule field: (option, value as given, unit as the option takes it)
+    options = {"speed": speed_opt, "stop_duration": ("--stop-s", args.stop_s, " s"),
+               "rate_hz": ("--rate", args.rate, " Hz"),
+               "toolface_rate": ("--toolface-rate-deg-s", args.toolface_rate_deg_s, " deg/s"),
+               "initial_stationary": ("--initial-s", args.initial_s, " s")}
+    try:
+        sched = kinematics.DrillingSchedule(speed=speed, stop_duration=args.stop_s, rate_hz=args.rate,
+                                            toolface_rate=args.toolface_rate_deg_s * DEG,
+                                            initial_stationary=args.initial_s)
+        kinematics.sample_count(kinematics.motion_profile(md_start, md_end, sched), sched)
+    except kinematics.ScheduleError as exc:
+        named = [options[f] for f in exc.fields if f in options]
+        if not named:
+            raise
+        given = " and ".join(f"{opt} {val:g}{unit}" for opt, val, unit in named)
+        # the rule of a single field ends in the field's internal unit, e.g. "(rad/s)": the option shows its own
+        rule = exc.rule.split(" (")[0] if len(exc.fields) == 1 else exc.rule
+        raise ValueError(f"{given}: {rule}") from None
+    return sched
+
+
+def _cmd_trajectory(args):
+    well = planning.load_plan(args.file)
+    if well.surface is None:
+        raise ValueError(f"{args.file}: a trajectory needs the surface location (surface_lat, surface_lon, "
+                         "surface_elevation)")
+    survey_m = well.survey_m()
+    sched = _schedule_from_options(args, survey_m.md[0], survey_m.md[-1])
+    with files.OutputFolder(args.out, "--out") as out:
+        ref = kinematics.reference_trajectory(survey_m, sched, well.surface)
+        imu_df = imu.ideal_imu(ref).to_frame()
+        if args.date is not None:
+            b = imu.ideal_magnetometer(ref, args.date)[1:]
+            for j, ax in enumerate("xyz"):
+                imu_df[f"mag_{ax}_nT"] = b[:, j]
+        out.write_csv("reference.csv", ref.to_frame())
+        out.write_csv("imu.csv", imu_df)
+        written = out.commit()
     f = LENGTH_UNIT[well.units]
-    return (f"wrote {files[0]} and {files[1]}: {len(ref):,} samples at {sched.rate_hz:g} Hz over "
+    return (f"wrote {written[0]} and {written[1]}: {len(ref):,} samples at {sched.rate_hz:g} Hz over "
             f"{ref.t[-1] / 3600:.2f} h, MD {ref.md[0]:.2f}-{ref.md[-1]:.2f} m ({well.td * f:.2f} m planned), "
             f"{len(ref.stations)} survey stations\n")
 
 
-def _cmd_simulate(args):
-    from . import metrics, plots, scenarios
-
-    scn = scenarios.load_scenario(args.file)
+def _run_scenario(scn, args):
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
@@ -204,31 +211,49 @@ def _cmd_simulate(args):
     else:
         progress = None
     try:
-        res = scenarios.run(scn, args.filter, seed=args.seed, progress=progress)
+        return scenarios.run(scn, args.filter, seed=args.seed, progress=progress)
     finally:
         if bar is not None:
             bar.close()
-    table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
-    text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
-    if args.out is not None:
-        out = Path(args.out)
-        est = res.estimates
-        frame = res.errors.copy()
-        C = est.pos
-        frame.insert(1, "lat_deg", C[:, 0] / DEG)
-        frame.insert(2, "lon_deg", C[:, 1] / DEG)
-        frame.insert(3, "h_m", C[:, 2])
-        for j, name in enumerate(("ve_est_mps", "vn_est_mps", "vu_est_mps")):
-            frame[name] = est.v[:, j]
-        from .filters import STATE_NAMES
 
-        for j, name in enumerate(STATE_NAMES):
-            frame[f"sigma_{name}"] = est.sigma[:, j]
-        files = _write_atomically({"rms.csv": table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)],
-                                   "estimates.csv": frame}, out)
-        figs = plots.save_result_figures(res, out)
-        text += f"wrote {', '.join(files + figs)}\n"
-    return text
+
+def _estimates_frame(res):
+    """The errors of a run with the estimated position, velocity and the filter's sigmas, for ``estimates.csv``."""
+    est = res.estimates
+    frame = res.errors.copy()
+    frame.insert(1, "lat_deg", est.pos[:, 0] / DEG)
+    frame.insert(2, "lon_deg", est.pos[:, 1] / DEG)
+    frame.insert(3, "h_m", est.pos[:, 2])
+    for j, name in enumerate(("ve_est_mps", "vn_est_mps", "vu_est_mps")):
+        frame[name] = est.v[:, j]
+    for j, name in enumerate(STATE_NAMES):
+        frame[f"sigma_{name}"] = est.sigma[:, j]
+    return frame
+
+
+def _cmd_simulate(args):
+    if Path(args.file).is_dir():
+        files.check_input_file(args.file, "scenario file")
+    if args.seed is not None and args.seed < 0:
+        raise ValueError(f"--seed: {args.seed} must be a non-negative integer")
+    scn = scenarios.load_scenario(args.file)
+    if args.out is None:
+        res = _run_scenario(scn, args)
+        table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
+        return table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+    with files.OutputFolder(args.out, "--out") as out:
+        res = _run_scenario(scn, args)
+        table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
+        out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
+        out.write_csv("estimates.csv", _estimates_frame(res))
+        try:
+            for p in plots.save_result_figures(res, out.staging):
+                out.add(Path(p).name)
+        except OSError as exc:
+            raise ValueError(f"--out: {args.out}: cannot write the figures ({exc.strerror or exc})") from None
+        written = out.commit()
+    text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+    return text + f"wrote {', '.join(written)}\n"
 
 
 def build_parser():
@@ -249,14 +274,14 @@ def build_parser():
     ss = sub.add_parser("sensor-survey", help="inclination, magnetic azimuth, toolface from fx..Bz readings")
     ss.add_argument("file", help="CSV with fx, fy, fz (m/s^2, +g up) and Bx, By, Bz (nT) in body axes")
     ss.add_argument("--lat", type=float, help="latitude (deg) for the declination")
-    ss.add_argument("--lon", type=float, help="longitude (deg)")
+    ss.add_argument("--lon", type=float, help="longitude (deg, east positive; -180 to 180 or 0 to 360)")
     ss.add_argument("--height-m", type=float, help="ellipsoidal height (m, default 0)")
     ss.add_argument("--date", help="date YYYY-MM-DD")
     ss.set_defaults(run=_cmd_sensor_survey)
 
     m = sub.add_parser("magnetic", help="declination, dip and total field from IGRF-14")
     m.add_argument("--lat", type=float, required=True, help="geodetic latitude (deg)")
-    m.add_argument("--lon", type=float, required=True, help="longitude (deg, east positive)")
+    m.add_argument("--lon", type=float, required=True, help="longitude (deg, east positive; -180 to 180 or 0 to 360)")
     m.add_argument("--height-m", type=float, default=0.0, help="ellipsoidal height (m)")
     m.add_argument("--date", required=True, help="date YYYY-MM-DD (1900-01-01 to 2030-01-01)")
     m.set_defaults(run=_cmd_magnetic)
@@ -298,5 +323,8 @@ def main(argv=None):
         msg = " ".join(str(exc).split())
         sys.stderr.write(f"python -m mwd {args.command}: error: {msg}\n")
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write(f"python -m mwd {args.command}: interrupted; no output was written or changed\n")
+        return EXIT_INTERRUPTED
     sys.stdout.write(text)
     return 0
