@@ -478,3 +478,18 @@ def test_simulate_vertical_well_and_figures_replaced_all_or_nothing(tmp_path, mo
     assert cli.main(["simulate", str(scn), "--filter", "ekf", "--seed", "2", "--out", str(out)]) == 2
     assert "cannot write the figures" in capsys.readouterr().err
     assert _stamp(out) == old and sorted(p.name for p in tmp_path.iterdir()) == ["run", "vert.yaml", "vertical.yaml"]
+
+
+def test_trajectory_at_the_pole_with_magnetometer(tmp_path):
+    plan = tmp_path / "pole.yaml"
+    plan.write_text("name: pole\ntype: segments\nunits: m\nsurface_lat: 90\nsurface_lon: 30\nsurface_elevation: 0\n"
+                    "segments:\n  - hold: 40\n")
+    code, out, err = run("trajectory", plan, "--rate", "1", "--stop-s", "10", "--initial-s", "10",
+                         "--date", "2020-01-01", "--out", tmp_path / "run")
+    assert code == 0 and err == "", err
+    im = pd.read_csv(tmp_path / "run" / "imu.csv")
+    b = im[["mag_x_nT", "mag_y_nT", "mag_z_nT"]].to_numpy()
+    assert np.isfinite(b).all()
+    code, out, _ = run("magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
+    total = pd.read_csv(io.StringIO(out)).total_field_nT[0]
+    assert np.linalg.norm(b[0]) == pytest.approx(total, abs=0.5)  # the field at the wellhead, in body axes
