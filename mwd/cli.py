@@ -19,6 +19,7 @@ status 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import sys
 from pathlib import Path
@@ -27,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from . import files, imu, kinematics, magnetics, metrics, planning, plots, scenarios, survey
-from .earth import SurfaceLocation, normalize_longitude_deg
+from .earth import SurfaceLocation
 from .filters import STATE_NAMES
 from .units import DEG, LENGTH_UNIT
 
@@ -55,22 +56,27 @@ def _floats(text, n, name):
 
 
 def _location(lat, lon, height_m):
-    """The surface location of the ``--lat``, ``--lon``, ``--height-m`` options (longitude -180..360)."""
-    lon = normalize_longitude_deg(lon, "--lon")
-    if not (np.isfinite(lat) and abs(lat) <= 90):
-        raise ValueError(f"--lat: {lat!r} is outside [-90, 90] degrees")
-    if not np.isfinite(height_m):
-        raise ValueError(f"--height-m: {height_m!r} is not a finite height")
-    return SurfaceLocation.from_degrees(lat, lon, height_m)
+    """The surface location of the ``--lat``, ``--lon`` (-180 to 360) and ``--height-m`` options."""
+    try:
+        return SurfaceLocation.from_degrees(lat, lon, height_m)
+    except ValueError as exc:
+        msg = str(exc)
+        for internal, option in (("lat_deg:", "--lat:"), ("lon_deg:", "--lon:"), ("h_m:", "--height-m:")):
+            msg = msg.replace(internal, option)
+        raise ValueError(msg) from None
 
 
-def _check_finite(frame, path, what):
-    """ValueError naming the first non-finite cell of a computed ``frame`` (rows from 1, as the file's)."""
+def _check_finite(frame, path, same_rows=True):
+    """ValueError naming the first non-finite cell of a computed ``frame``.
+
+    With ``same_rows`` the frame's rows are the file's data rows (counted from
+    1); otherwise they are rows of a resampled listing.
+    """
     bad = files.first_non_finite(frame)
     if bad is not None:
         row, col = bad
-        raise ValueError(f"{path}, row {row}: the {what} {col} is not a finite number (it overflows); the "
-                         "numbers in the file are too large")
+        where = f"{path}, row {row}: the computed {col}" if same_rows else f"{path}: {col} in listing row {row}"
+        raise ValueError(f"{where} is not a finite number (it overflows); the numbers in the file are too large")
 
 
 def _cmd_survey(args):
@@ -83,7 +89,7 @@ def _cmd_survey(args):
         survey.check_listing_step(s.md[0], s.md[-1], args.step, "--step")
     with np.errstate(over="ignore", invalid="ignore"):
         df = s.listing(method=args.method, tool_length=tool_length, step=args.step)
-    _check_finite(df, args.file, "listing row's" if args.step is not None else "computed")
+    _check_finite(df, args.file, same_rows=args.step is None)
     return df.to_csv(index=False, float_format="%.4f", lineterminator="\n")
 
 
@@ -115,7 +121,7 @@ def _cmd_sensor_survey(args):
     with np.errstate(over="ignore", invalid="ignore"):
         inc, azi_m, tf = magnetics.survey_from_readings(f_b, B_b)
     df = pd.DataFrame({"Inc": inc / DEG, "AziMag": azi_m / DEG, "Toolface": tf / DEG})
-    _check_finite(df, args.file, "computed")
+    _check_finite(df, args.file)
     if args.lat is not None:
         loc = _location(args.lat, args.lon, args.height_m or 0.0)
         field = magnetics.field_at(loc, args.date)
@@ -237,23 +243,21 @@ def _cmd_simulate(args):
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed: {args.seed} must be a non-negative integer")
     scn = scenarios.load_scenario(args.file)
-    if args.out is None:
+    folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
+    with folder as out:
         res = _run_scenario(scn, args)
         table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
-        return table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
-    with files.OutputFolder(args.out, "--out") as out:
-        res = _run_scenario(scn, args)
-        table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
-        out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
-        out.write_csv("estimates.csv", _estimates_frame(res))
-        try:
-            for p in plots.save_result_figures(res, out.staging):
-                out.add(Path(p).name)
-        except OSError as exc:
-            raise ValueError(f"--out: {args.out}: cannot write the figures ({exc.strerror or exc})") from None
-        written = out.commit()
-    text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
-    return text + f"wrote {', '.join(written)}\n"
+        text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+        if out is not None:
+            out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
+            out.write_csv("estimates.csv", _estimates_frame(res))
+            try:
+                for p in plots.save_result_figures(res, out.staging):
+                    out.add(Path(p).name)
+            except OSError as exc:
+                raise ValueError(f"--out: {args.out}: cannot write the figures ({exc.strerror or exc})") from None
+            text += f"wrote {', '.join(out.commit())}\n"
+    return text
 
 
 def build_parser():

@@ -7,6 +7,7 @@ command; the IGRF-14 field (checked in test_magnetics) for the others.
 import io
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -242,38 +243,48 @@ def test_simulate_command_errors(tmp_path):
 
 
 # --- bad input and edge cases -------------------------------------------------------------------------------------
+# run in this process (mwd.cli.main): the start of a fresh interpreter costs seconds per call
+
+
+def main(capsys, *args):
+    from mwd import cli
+
+    code = cli.main([str(a) for a in args])
+    o = capsys.readouterr()
+    return code, o.out, o.err
+
 
 @pytest.mark.parametrize("command, content", [
     ("survey", "MD,Inc,Azi\n0,0,0,1\n10,5,0,2\n"),
     ("sensor-survey", "fx,fy,fz,Bx,By,Bz\n0,-9.8,0,0,1,1,7\n"),
 ])
-def test_rows_longer_than_the_header_are_refused(tmp_path, command, content):
+def test_rows_longer_than_the_header_are_refused(tmp_path, command, content, capsys):
     # pandas would take the first column as the index and shift every column by one
     f = tmp_path / "long.csv"
     f.write_text(content)
-    code, out, err = run(command, f)
+    code, out, err = main(capsys, command, f)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert "long.csv, row 1:" in err and "fields, but the header names" in err
 
 
-def test_two_columns_of_one_name_are_refused(tmp_path):
+def test_two_columns_of_one_name_are_refused(tmp_path, capsys):
     f = tmp_path / "dup.csv"
     f.write_text("md,Inc,Azi,MD\n0,0,0,5\n10,5,0,15\n")
-    code, out, err = run("survey", f)
+    code, out, err = main(capsys, "survey", f)
     assert (code, out) == (2, "") and "columns md and MD both name column MD" in err and err.count("\n") == 1
     f.write_text("fx,fy,fz,Bx,By,Bz,bz\n0,-9.8,0,0,1,1,1\n")
-    code, out, err = run("sensor-survey", f)
+    code, out, err = main(capsys, "sensor-survey", f)
     assert (code, out) == (2, "") and "columns Bz and bz" in err
 
 
-def test_rows_are_data_rows_from_1_everywhere(tmp_path):
+def test_rows_are_data_rows_from_1_everywhere(tmp_path, capsys):
     # the pandas tokenizer said "line 5" (a file line) for this; the package counts data rows, blank lines skipped
     f = tmp_path / "rows.csv"
     f.write_text("MD,Inc,Azi\n0,0,0\n\n10,5,0,9\n")
-    code, _, err = run("survey", f)
+    code, _, err = main(capsys, "survey", f)
     assert code == 2 and "rows.csv, row 2: 4 fields" in err and "line" not in err
     f.write_text("MD,Inc,Azi\n0,0,0\n\n10,5,0\n10,6,0\n")
-    code, _, err = run("survey", f)
+    code, _, err = main(capsys, "survey", f)
     assert code == 2 and "rows.csv, row 3, column MD" in err
 
 
@@ -281,27 +292,28 @@ def test_rows_are_data_rows_from_1_everywhere(tmp_path):
     ("MD,Inc,Azi\n-1e308,0,0\n1e308,5,0\n", [], "row 2, column MD: the course from -1e+308 to 1e+308 is longer"),
     ("MD,Inc,Azi\n0,0,0\n1.7e308,5,0\n", ["--tie-on", "1e308,0,0"], "row 2: the computed TVD is not a finite"),
 ])
-def test_overflowing_depths_name_row_and_column(tmp_path, content, args, message):
+def test_overflowing_depths_name_row_and_column(tmp_path, content, args, message, capsys):
     f = tmp_path / "big.csv"
     f.write_text(content)
-    p = subprocess.run([sys.executable, "-W", "error", "-m", "mwd", "survey", str(f), *args], capture_output=True,
-                       text=True)
-    assert (p.returncode, p.stdout) == (2, "") and message in p.stderr
-    assert p.stderr.count("\n") == 1 and "Warning" not in p.stderr
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning on the way
+        code, out, err = main(capsys, "survey", f, *args)
+    assert (code, out) == (2, "") and message in err and err.count("\n") == 1
 
 
-def test_huge_sensor_readings_are_still_directions(tmp_path):
+def test_huge_sensor_readings_are_still_directions(tmp_path, capsys):
     f = tmp_path / "big.csv"
     f.write_text("fx,fy,fz,Bx,By,Bz\n1e200,-1e200,0,1e200,1e200,1e200\n")
-    p = subprocess.run([sys.executable, "-W", "error", "-m", "mwd", "sensor-survey", str(f)], capture_output=True,
-                       text=True)
-    assert p.returncode == 0 and p.stderr == ""
-    assert pd.read_csv(io.StringIO(p.stdout)).Inc[0] == pytest.approx(45.0)  # atan2(|f_xz|, -fy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, out, err = main(capsys, "sensor-survey", f)
+    assert code == 0 and err == ""
+    assert pd.read_csv(io.StringIO(out)).Inc[0] == pytest.approx(45.0)  # atan2(|f_xz|, -fy)
 
 
 @pytest.mark.parametrize("command", ["survey", "sensor-survey", "simulate", "plan"])
-def test_a_folder_given_as_the_file(tmp_path, command):
-    code, out, err = run(command, tmp_path)
+def test_a_folder_given_as_the_file(tmp_path, command, capsys):
+    code, out, err = main(capsys, command, tmp_path)
     assert (code, out) == (2, "") and err.count("\n") == 1 and str(tmp_path) in err
     assert "folder" in err or "Is a directory" in err
 
@@ -312,18 +324,18 @@ def test_a_folder_given_as_the_file(tmp_path, command):
     (["trajectory", TABLE_5_4, "--speed", "1e-9", "--out", "{tmp}/t"], "samples"),
     (["trajectory", TABLE_5_4, "--rate", "1e6", "--out", "{tmp}/t"], "samples"),
 ])
-def test_runs_too_large_are_refused_up_front(tmp_path, args, needed):
+def test_runs_too_large_are_refused_up_front(tmp_path, args, needed, capsys):
     args = [str(a).replace("{tmp}", str(tmp_path)) for a in args]
-    code, out, err = run(*args)
+    code, out, err = main(capsys, *args)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert needed in err and "limit" in err and "MemoryError" not in err
     assert not (tmp_path / "t").exists()
 
 
-def test_scenario_too_slow_is_refused(tmp_path):
+def test_scenario_too_slow_is_refused(tmp_path, capsys):
     f = tmp_path / "slow.yaml"
     f.write_text("plan: thesis_table_5_4.yaml\nschedule: {speed_mps: 1.0e-7}\n")
-    code, out, err = run("simulate", f)
+    code, out, err = main(capsys, "simulate", f)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert "speed 1e-07 m/s" in err and "803,088,707,028 samples" in err and "limit of 50,000,000" in err
 
@@ -336,24 +348,23 @@ def test_scenario_too_slow_is_refused(tmp_path):
     (["--speed", "nan"], "--speed nan m/s:"),
     (["--speed", "1e-9"], "--speed 1e-09 m/s and --rate 100 Hz: the run would last"),
 ])
-def test_trajectory_messages_name_the_options(tmp_path, args, message):
-    code, out, err = run("trajectory", TABLE_5_4, *args, "--out", tmp_path / "t")
+def test_trajectory_messages_name_the_options(tmp_path, args, message, capsys):
+    code, out, err = main(capsys, "trajectory", TABLE_5_4, *args, "--out", tmp_path / "t")
     assert (code, out) == (2, "") and message in err and err.count("\n") == 1
     for internal in ("rate_hz", "stop_duration", "toolface_rate:", "initial_stationary", "rad/s"):
         assert internal not in err
 
 
-def test_simulate_seed_message_names_the_option():
-    code, out, err = run("simulate", "case1", "--seed", "-1")
+def test_simulate_seed_message_names_the_option(capsys):
+    code, out, err = main(capsys, "simulate", "case1", "--seed", "-1")
     assert (code, out) == (2, "") and "--seed: -1 must be a non-negative integer" in err
 
 
-def test_magnetic_at_the_poles():
+def test_magnetic_at_the_poles(capsys):
     # IGRF-14 from ppigrf's geocentric routine on the pole itself (theta = 0 or 180 deg, r = polar radius b):
     # Br and B_theta exist there, B_phi is 0/0. On the north pole, along meridian lon, north is -theta-hat(lon)
     # and east is theta-hat(lon + 90 deg), so the whole field is known without the package.
     import datetime as dt
-    import warnings
 
     import ppigrf
 
@@ -366,7 +377,7 @@ def test_magnetic_at_the_poles():
             br, bth, _ = (float(np.ravel(v)[0]) for v in ppigrf.igrf_gc(earth.B / 1000.0, theta, 30.0, date))
             _, bth90, _ = (float(np.ravel(v)[0]) for v in ppigrf.igrf_gc(earth.B / 1000.0, theta, 30.0 + 90, date))
         horiz = np.hypot(bth, bth90)
-        code, out, err = run("magnetic", "--lat", lat, "--lon", 30, "--date", "2020-01-01")
+        code, out, err = main(capsys, "magnetic", "--lat", lat, "--lon", 30, "--date", "2020-01-01")
         assert code == 0 and err == ""
         row = pd.read_csv(io.StringIO(out)).iloc[0]
         assert row.total_field_nT == pytest.approx(np.hypot(br, horiz), abs=1e-3)
@@ -374,35 +385,35 @@ def test_magnetic_at_the_poles():
         if lat == 90:  # north = -theta-hat (meridian 30), east = north of meridian -60 = theta-hat of meridian 120
             assert row.declination_deg == pytest.approx(np.degrees(np.arctan2(bth90, -bth)), abs=1e-4)
         # the convention: north along the given meridian, so declination turns with longitude (+1 north, -1 south)
-        code, out2, _ = run("magnetic", "--lat", lat, "--lon", 75, "--date", "2020-01-01")
+        code, out2, _ = main(capsys, "magnetic", "--lat", lat, "--lon", 75, "--date", "2020-01-01")
         d2 = pd.read_csv(io.StringIO(out2)).declination_deg[0]
         assert (d2 - row.declination_deg + 180) % 360 - 180 == pytest.approx(45.0 if lat == 90 else -45.0, abs=1e-3)
 
 
-def test_longitudes_east_of_180(tmp_path):
-    west = run("magnetic", "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
-    east = run("magnetic", "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
+def test_longitudes_east_of_180(tmp_path, capsys):
+    west = main(capsys, "magnetic", "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
+    east = main(capsys, "magnetic", "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
     assert east[0] == 0 and east[1] == west[1]
-    a = run("sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
-    b = run("sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
+    a = main(capsys, "sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
+    b = main(capsys, "sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
     assert a[0] == 0 and a[1] == b[1]
     plan = tmp_path / "east.yaml"
     plan.write_text(TABLE_5_4.read_text().replace("surface_lon: -114.0248", "surface_lon: 245.9752"))
     assert "245.9752" in plan.read_text()
-    code, out, err = run("plan", plan)
-    assert code == 0 and out == run("plan", TABLE_5_4)[1]
+    code, out, err = main(capsys, "plan", plan)
+    assert code == 0 and out == main(capsys, "plan", TABLE_5_4)[1]
 
 
 def _stamp(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir()}
 
 
-def test_out_is_checked_before_computing(tmp_path, monkeypatch):
+def test_out_is_checked_before_computing(tmp_path, monkeypatch, capsys):
     from mwd import cli, scenarios
 
     f = tmp_path / "afile"
     f.write_text("not a folder")
-    code, out, err = run("trajectory", TABLE_5_4, "--out", f)
+    code, out, err = main(capsys, "trajectory", TABLE_5_4, "--out", f)
     assert (code, out) == (2, "") and "--out:" in err and "is a file, not a folder" in err
     computed = []
     monkeypatch.setattr(scenarios, "run", lambda *a, **k: computed.append(1))
@@ -480,16 +491,16 @@ def test_simulate_vertical_well_and_figures_replaced_all_or_nothing(tmp_path, mo
     assert _stamp(out) == old and sorted(p.name for p in tmp_path.iterdir()) == ["run", "vert.yaml", "vertical.yaml"]
 
 
-def test_trajectory_at_the_pole_with_magnetometer(tmp_path):
+def test_trajectory_at_the_pole_with_magnetometer(tmp_path, capsys):
     plan = tmp_path / "pole.yaml"
     plan.write_text("name: pole\ntype: segments\nunits: m\nsurface_lat: 90\nsurface_lon: 30\nsurface_elevation: 0\n"
                     "segments:\n  - hold: 40\n")
-    code, out, err = run("trajectory", plan, "--rate", "1", "--stop-s", "10", "--initial-s", "10",
+    code, out, err = main(capsys, "trajectory", plan, "--rate", "1", "--stop-s", "10", "--initial-s", "10",
                          "--date", "2020-01-01", "--out", tmp_path / "run")
     assert code == 0 and err == "", err
     im = pd.read_csv(tmp_path / "run" / "imu.csv")
     b = im[["mag_x_nT", "mag_y_nT", "mag_z_nT"]].to_numpy()
     assert np.isfinite(b).all()
-    code, out, _ = run("magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
+    code, out, _ = main(capsys, "magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
     total = pd.read_csv(io.StringIO(out)).total_field_nT[0]
     assert np.linalg.norm(b[0]) == pytest.approx(total, abs=0.5)  # the field at the wellhead, in body axes
