@@ -16,7 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .config import Node, read_yaml
-from .earth import SurfaceLocation, local_from_geodetic
+from .earth import SurfaceLocation, local_from_geodetic, normalize_longitude_deg
 from .planning import (Arc, Hold, PlannedWell, design_build_hold, design_build_hold_drop,
                        design_build_hold_drop_to_inclination, design_deep_build, design_segments, radius_from_dls)
 from .units import DEG, LENGTH_UNIT, check_length_units
@@ -167,8 +167,10 @@ def _target_plan(root: Node, kind, units, max_inc, name, surface):
         lon = root["target_lon"].number()
         if surface is None:
             root["target_lat"].fail("a geodetic target needs surface_lat, surface_lon and surface_elevation")
-        if abs(lat) > 90 or abs(lon) > 180:
-            root["target_lat"].fail(f"({lat:g}, {lon:g}) deg is outside [-90, 90] x [-180, 180]")
+        if abs(lat) > 90:
+            root["target_lat"].fail(f"{lat:g} deg is outside [-90, 90]")
+        with root["target_lon"].reported():
+            lon = normalize_longitude_deg(lon, "target_lon")
         f = LENGTH_UNIT[units]
         nev = local_from_geodetic(lat * DEG, lon * DEG, surface.h - tvd * f, surface)
         north, east = float(nev[0]) / f, float(nev[1]) / f

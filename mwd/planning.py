@@ -53,7 +53,7 @@ import pandas as pd
 
 from .attitude import VERTICAL_EPS, borehole_frame_nev
 from .earth import SurfaceLocation
-from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction
+from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction, listing_grid
 from .units import DEG, DLS_COURSE_LENGTH, LENGTH_UNIT, check_length_units
 
 #: names of key points, in drilling order
@@ -216,10 +216,7 @@ class PlannedWell:
         """
         if step is None:
             step = DLS_COURSE_LENGTH[self.units]
-        step = float(step)
-        if not np.isfinite(step) or step <= 0:
-            raise ValueError(f"step: {step!r} must be a positive length")
-        grid = np.arange(0.0, self.td, step)
+        grid = listing_grid(0.0, self.td, step)
         md = np.unique(np.concatenate([grid, [self.td], list(self.points.values())]))
         inc, azi, pos, _ = self.survey.at(md)
         labels = []
