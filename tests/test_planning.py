@@ -373,6 +373,11 @@ def test_geodetic_target():
     np.testing.assert_allclose(w.survey.positions()[-1], w.target, atol=1e-6)
     with pytest.raises(ValueError, match="target_lat: a geodetic target needs surface_lat"):
         plan_from_dict({k: v for k, v in d.items() if not k.startswith("surface")})
+    # longitudes east of 180 deg, as the NOAA and BGS tables give them (-114.0248 = 245.9752)
+    east = dict(d, target_lon=math.degrees(lon) + 360.0, surface_lon=-114.0248 + 360.0)
+    np.testing.assert_allclose(plan_from_dict(east).target, w.target, atol=1e-9)
+    with pytest.raises(ValueError, match=r"target_lon: 400.0 is outside \[-180, 360\]"):
+        plan_from_dict(dict(d, target_lon=400.0))
 
 
 # --------------------------------------------------------------------------
