@@ -186,7 +186,9 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             toolface_rate=_scaled(s["toolface_rate_deg_s"].number(None, nonnegative=True), DEG),
             initial_stationary=s["initial_s"].number(None, nonnegative=True),
             stand_length=s["stand_m"].number(None, positive=True), accel=s["accel_mps2"].number(None, positive=True)))
-        t_end = kinematics.motion_profile(float(plan.survey_m().md[0]), float(plan.survey_m().md[-1]), sched).t_end
+        profile = kinematics.motion_profile(float(plan.survey_m().md[0]), float(plan.survey_m().md[-1]), sched)
+        kinematics.sample_count(profile, sched)
+        t_end = profile.t_end
 
     sn = sec["sensors"]
     preset = sn["preset"].text(DEFAULTS["preset"], what="a preset name or file")

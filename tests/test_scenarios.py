@@ -82,6 +82,8 @@ P = {"plan": "thesis_table_5_4.yaml"}
     ({**P, "date": "2040-01-01"}, r"scenario: date: 2040-01-01 is outside the IGRF-14"),
     ({**P, "date": "2018-02-30"}, r"scenario: date: '2018-02-30' is not a date"),
     ({**P, "schedule": 5}, r"scenario: schedule: expected a mapping of keys, got 5 \(int\)"),
+    ({**P, "schedule": {"speed_mps": 1e-7}},
+     r"scenario: schedule: speed 1e-07 m/s, rate_hz 100 Hz: the run would last .* samples, more than the limit"),
     ([1, 2], r"scenario: expected a mapping \(a scenario\), got \[1, 2\] \(list\)"),
 ])
 def test_bad_scenarios_name_the_key(d, message):
