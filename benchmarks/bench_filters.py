@@ -1,7 +1,7 @@
 """Speed and memory of the Case 1 filter runs, and the package's UKF against a naive filterpy UKF.
 
 Case 1 (data/scenarios/case1.yaml): the Table 5-4 S-well at 0.1 m/s, 100 Hz,
-all external updates; about 1.7 million IMU samples. Targets (issue 5):
+all external updates; about 1.7 million IMU samples. Targets:
 
 1. end to end (generation, sensor errors, aiding and alignment, filter)
    <= 15 s with the UKF and <= 3 s with the EKF. One warm-up run of the UKF
@@ -37,7 +37,8 @@ import time
 import numba
 import numpy as np
 
-from mwd import _fast, earth, filters, scenarios, strapdown
+from mwd import earth, filters, scenarios, strapdown
+from mwd._kernels.strapdown import mech_step
 from mwd.kinematics import DRILLING
 
 WINDOW_S = 200.0      # the comparison stretch
@@ -220,10 +221,10 @@ _scratch = (np.empty(3), np.empty(3), np.empty(4), np.empty(4), np.empty((3, 3))
 
 
 def fx_mech_step(x, dt, dth, dv, pdth, pdv):
-    """One sample of one sigma point through _fast.mech_step (plain-Python wrapper, numba dispatch per call)."""
+    """One sample of one sigma point through mech_step (plain-Python wrapper, numba dispatch per call)."""
     y = x.copy()
     y[6:10] /= np.linalg.norm(y[6:10])
-    _fast.mech_step(y[6:10], y[3:6], y[0:3], dth - x[10:13] * dt, dv - x[13:16] * dt, pdth, pdv, dt, *_scratch)
+    mech_step(y[6:10], y[3:6], y[0:3], dth - x[10:13] * dt, dv - x[13:16] * dt, pdth, pdv, dt, *_scratch)
     return y
 
 
@@ -259,7 +260,7 @@ def comparison(res):
         cost[fn] = (min(ts), float(np.median(ts)))
     fx = fx_mech_step
     print("  naive fx, one sigma point over one sample (best / median of "
-          f"{PROBE_REPEATS} x {PROBE_CALLS} calls): via _fast.mech_step {cost[fx_mech_step][0] * 1e6:.0f} / "
+          f"{PROBE_REPEATS} x {PROBE_CALLS} calls): via mech_step {cost[fx_mech_step][0] * 1e6:.0f} / "
           f"{cost[fx_mech_step][1] * 1e6:.0f} us, via strapdown.propagate_batch(m=1, K=1) "
           f"{cost[fx_propagate_batch][0] * 1e6:.0f} / {cost[fx_propagate_batch][1] * 1e6:.0f} us")
     print("    -> the naive filter uses mech_step: no parallel region per call, so the ratio below is not "

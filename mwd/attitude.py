@@ -35,43 +35,62 @@ The switch happens when the horizontal part of the tool axis is below
 from __future__ import annotations
 
 import numpy as np
+from numba.extending import register_jitable
 
 from .earth import T_NEV_ENU
+from .units import wrap_2pi
 
 #: horizontal part of the unit tool axis below which the hole is treated as vertical
 VERTICAL_EPS = 1e-12
 
 
-def _wrap_2pi(a):
-    return np.mod(a, 2.0 * np.pi)
+@register_jitable
+def borehole_axes(inc, azi):
+    """Tangent, high-side and right-side unit vectors in NEV, each a triple ``(N, E, V)``.
+
+    Thesis eqs. 3.7 and 3.9 (Liu et al. 2001). Plain arithmetic on scalars or
+    arrays (the right side's vertical component is the scalar 0); the
+    compiled kernels compile this same function.
+    """
+    si, ci, sa, ca = np.sin(inc), np.cos(inc), np.sin(azi), np.cos(azi)
+    return (si * ca, si * sa, ci), (ci * ca, ci * sa, -si), (-sa, ca, 0.0)
+
+
+@register_jitable
+def body_axes_nev(inc, azi, tf):
+    """Body ``x``, ``y`` (the tool axis ``t``) and ``z`` axes in NEV, each a triple ``(N, E, V)``.
+
+    ``z = cos T h + sin T r`` and ``x = cos T r - sin T h`` for gravity
+    toolface ``T`` (module docstring). Plain arithmetic on scalars or arrays
+    (broadcast alike); the compiled kernels compile this same function.
+    """
+    t, h, r = borehole_axes(inc, azi)
+    st, ct = np.sin(tf), np.cos(tf)
+    x = (ct * r[0] - st * h[0], ct * r[1] - st * h[1], ct * r[2] - st * h[2])
+    z = (ct * h[0] + st * r[0], ct * h[1] + st * r[1], ct * h[2] + st * r[2])
+    return x, t, z
 
 
 def borehole_frame_nev(inc, azi):
     """Tangent, high-side and right-side unit vectors in NEV, each shape ``(..., 3)``.
 
-    Thesis eqs. 3.7 and 3.9 (Liu et al. 2001).
+    Thesis eqs. 3.7 and 3.9 (Liu et al. 2001); :func:`borehole_axes` stacked.
     """
     inc = np.asarray(inc, dtype=float)
     azi = np.asarray(azi, dtype=float)
-    si, ci, sa, ca = np.sin(inc), np.cos(inc), np.sin(azi), np.cos(azi)
-    t = np.stack([si * ca, si * sa, ci], axis=-1)
-    h = np.stack([ci * ca, ci * sa, -si], axis=-1)
-    r = np.stack([-sa, ca, np.zeros_like(sa)], axis=-1)
-    return t, h, r
+    return tuple(np.stack(np.broadcast_arrays(*v), axis=-1) for v in borehole_axes(inc, azi))
 
 
 def C_bn_from_inc_azi_tf(inc, azi, tf):
     """Body-to-ENU DCM from inclination, azimuth and gravity toolface (rad).
 
     Returns an array of shape ``(..., 3, 3)`` whose columns are the body
-    ``x``, ``y``, ``z`` axes in ENU.
+    ``x``, ``y``, ``z`` axes in ENU (:func:`body_axes_nev` re-ordered).
     """
-    t, h, r = borehole_frame_nev(inc, azi)
-    tf = np.asarray(tf, dtype=float)[..., None]
-    z = np.cos(tf) * h + np.sin(tf) * r
-    x = np.cos(tf) * r - np.sin(tf) * h
-    C_bw = np.stack([x, t, z], axis=-1)  # columns in NEV
-    return T_NEV_ENU @ C_bw
+    inc, azi, tf = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (inc, azi, tf)))
+    x, t, z = body_axes_nev(inc, azi, tf)
+    return np.stack([np.stack([x[1], t[1], z[1]], -1), np.stack([x[0], t[0], z[0]], -1),
+                     np.stack([-x[2], -t[2], -z[2]], -1)], -2)
 
 
 def inc_azi_tf_from_C_bn(C_bn):
@@ -102,28 +121,32 @@ def inc_azi_tf_from_C_bn(C_bn):
     # toolface from whichever transverse axis is better conditioned: both give
     # the same angle, z = cos T h + sin T r and x = cos T r - sin T h
     tf = np.arctan2(np.sum(z * r, -1) - np.sum(x * h, -1), np.sum(z * h, -1) + np.sum(x * r, -1))
-    return inc, _wrap_2pi(azi), _wrap_2pi(tf)
+    return inc, wrap_2pi(azi), wrap_2pi(tf)
 
 
 # --------------------------------------------------------------------------
 # quaternions (Hamilton, scalar first)
 # --------------------------------------------------------------------------
 
+@register_jitable
+def quat_product(pw, px, py, pz, qw, qx, qy, qz):
+    """Components ``(w, x, y, z)`` of the Hamilton product ``p * q`` from the components of ``p`` and ``q``.
+
+    Plain arithmetic on scalars or arrays: :func:`quat_multiply` applies it
+    to stacked quaternions and the compiled kernels compile this same function
+    (:func:`mwd._kernels.attitude.qmul`).
+    """
+    return (pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw)
+
+
 def quat_multiply(p, q):
     """Hamilton product ``p * q`` of quaternions shaped ``(..., 4)``, scalar first."""
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    pw, px, py, pz = np.moveaxis(p, -1, 0)
-    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ],
-        axis=-1,
-    )
+    return np.stack(quat_product(*np.moveaxis(p, -1, 0), *np.moveaxis(q, -1, 0)), axis=-1)
 
 
 def quat_conjugate(q):
@@ -140,21 +163,26 @@ def quat_normalize(q):
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
+@register_jitable
+def dcm_rows(w, x, y, z):
+    """The three rows of the DCM of the unit quaternion ``(w, x, y, z)``, each a triple of entries.
+
+    Groves (2013) eq. 2.34. Plain arithmetic on scalars or arrays:
+    :func:`C_from_quat` stacks it and the compiled kernels compile this same
+    function (:func:`mwd._kernels.attitude.dcm`).
+    """
+    return ((w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z))
+
+
 def C_from_quat(q):
     """DCM from a unit quaternion: ``C(q) v = q * v * conj(q)``. Shape ``(..., 3, 3)``.
 
-    Groves (2013) eq. 2.34.
+    Groves (2013) eq. 2.34 (:func:`dcm_rows` stacked).
     """
     q = np.asarray(q, dtype=float)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            np.stack([w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-            np.stack([2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)], -1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z], -1),
-        ],
-        axis=-2,
-    )
+    return np.stack([np.stack(row, -1) for row in dcm_rows(*np.moveaxis(q, -1, 0))], axis=-2)
 
 
 def quat_from_C(C):

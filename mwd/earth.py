@@ -8,6 +8,14 @@ Noureldin et al. (2013), ch. 2 and 5, and Groves (2013), ch. 2.
 
 Latitudes and longitudes are geodetic, in radians; heights are ellipsoidal,
 in metres. Array arguments broadcast.
+
+Each formula is written once here. The scalar ones (:func:`radii_of_curvature`,
+:func:`normal_gravity`, :func:`earth_rate_components`,
+:func:`transport_rate_components`, :func:`ecef_components`,
+:func:`geodetic_components`, :func:`C_en_rows`) use only arithmetic and NumPy functions that
+numba also compiles for floats, and are marked ``register_jitable`` (callable
+from compiled code); the kernels of :mod:`mwd._kernels.earth` compile these
+same functions, and the array functions here build on them.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import register_jitable
 
 #: semi-major axis a (m), TR8350.2 table 3.1
 A = 6378137.0
@@ -38,6 +47,7 @@ K_SOMIGLIANA = 0.00193185265241
 M_RATIO = OMEGA_IE**2 * A**2 * B / GM
 
 
+@register_jitable
 def radii_of_curvature(lat):
     """Meridian and prime-vertical radii of curvature.
 
@@ -52,12 +62,14 @@ def radii_of_curvature(lat):
         Meridian radius ``a (1 - e^2) / (1 - e^2 sin^2 lat)^(3/2)`` and
         prime-vertical radius ``a / sqrt(1 - e^2 sin^2 lat)`` (m);
         Noureldin et al. (2013) eqs. 2.80-2.81, Groves (2013) eqs. 2.105-2.106.
+        The power 3/2 is written ``w sqrt(w)``; the compiled kernels compile
+        this function (:func:`mwd._kernels.earth.radii`).
     """
-    s2 = np.sin(lat) ** 2
-    w = 1.0 - E2 * s2
-    return A * (1.0 - E2) / w**1.5, A / np.sqrt(w)
+    w = 1.0 - E2 * np.sin(lat) ** 2
+    return A * (1.0 - E2) / (w * np.sqrt(w)), A / np.sqrt(w)
 
 
+@register_jitable
 def normal_gravity(lat, h=0.0):
     """Magnitude of WGS-84 normal gravity at geodetic latitude and height.
 
@@ -78,11 +90,12 @@ def normal_gravity(lat, h=0.0):
     -------
     float or array
         Normal gravity (m/s^2), positive; it points down the ellipsoidal
-        normal.
+        normal. The compiled kernels compile this same function
+        (:func:`mwd._kernels.earth.gravity`).
     """
     s2 = np.sin(lat) ** 2
     gamma = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
-    return gamma * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h**2 / A**2)
+    return gamma * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
 
 
 def gravity_n(lat, h=0.0):
@@ -93,6 +106,16 @@ def gravity_n(lat, h=0.0):
     return out
 
 
+@register_jitable
+def earth_rate_components(lat):
+    """North and Up components (rad/s) of the Earth rate in ENU; its East component is zero.
+
+    Noureldin et al. (2013) eq. 5.2. Scalar or array ``lat`` (rad); the
+    compiled kernels compile this same function.
+    """
+    return OMEGA_IE * np.cos(lat), OMEGA_IE * np.sin(lat)
+
+
 def earth_rate_n(lat):
     """Earth rotation rate resolved in ENU: ``omega_ie^n = (0, w cos lat, w sin lat)``.
 
@@ -100,16 +123,27 @@ def earth_rate_n(lat):
     """
     lat = np.asarray(lat, dtype=float)
     out = np.zeros(lat.shape + (3,))
-    out[..., 1] = OMEGA_IE * np.cos(lat)
-    out[..., 2] = OMEGA_IE * np.sin(lat)
+    out[..., 1], out[..., 2] = earth_rate_components(lat)
     return out
 
 
-def transport_rate_n(lat, h, v_n):
-    """Transport rate ``omega_en^n`` in ENU from the ENU velocity.
+@register_jitable
+def transport_rate_components(lat, h, v_e, v_n):
+    """East, North and Up components (rad/s) of the transport rate ``omega_en^n`` in ENU.
 
     ``(-v_N/(R_M+h), v_E/(R_N+h), v_E tan(lat)/(R_N+h))``, Noureldin et al.
-    (2013) eq. 5.8.
+    (2013) eq. 5.8, from latitude (rad), height (m) and the East and North
+    velocity (m/s); scalars or arrays. The compiled kernels compile this same
+    function.
+    """
+    R_M, R_N = radii_of_curvature(lat)
+    return -v_n / (R_M + h), v_e / (R_N + h), v_e * np.tan(lat) / (R_N + h)
+
+
+def transport_rate_n(lat, h, v_n):
+    """Transport rate ``omega_en^n`` in ENU from the ENU velocity, shape ``(..., 3)`` (rad/s).
+
+    :func:`transport_rate_components` stacked.
 
     Parameters
     ----------
@@ -119,11 +153,8 @@ def transport_rate_n(lat, h, v_n):
         Velocity (East, North, Up) in m/s.
     """
     v_n = np.asarray(v_n, dtype=float)
-    R_M, R_N = radii_of_curvature(lat)
     out = np.empty(np.broadcast_shapes(np.shape(lat), v_n.shape[:-1]) + (3,))
-    out[..., 0] = -v_n[..., 1] / (R_M + h)
-    out[..., 1] = v_n[..., 0] / (R_N + h)
-    out[..., 2] = v_n[..., 0] * np.tan(lat) / (R_N + h)
+    out[..., 0], out[..., 1], out[..., 2] = transport_rate_components(lat, h, v_n[..., 0], v_n[..., 1])
     return out
 
 
@@ -151,46 +182,77 @@ T_NEV_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 # geodetic <-> ECEF <-> local
 # --------------------------------------------------------------------------
 
+@register_jitable
+def ecef_components(lat, lon, h):
+    """ECEF x, y, z (m) from geodetic coordinates (rad, rad, m), scalars or arrays.
+
+    Groves (2013) eq. 2.112. The compiled kernels compile this same function.
+    """
+    _, R_N = radii_of_curvature(lat)
+    cl = np.cos(lat)
+    return (R_N + h) * cl * np.cos(lon), (R_N + h) * cl * np.sin(lon), ((1.0 - E2) * R_N + h) * np.sin(lat)
+
+
 def ecef_from_geodetic(lat, lon, h):
     """ECEF position (m), shape ``(..., 3)``, from geodetic coordinates (rad, rad, m).
 
-    Groves (2013) eq. 2.112.
+    Groves (2013) eq. 2.112 (:func:`ecef_components` stacked).
     """
     lat, lon, h = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (lat, lon, h)))
-    _, R_N = radii_of_curvature(lat)
-    cl = np.cos(lat)
-    return np.stack(
-        [(R_N + h) * cl * np.cos(lon), (R_N + h) * cl * np.sin(lon), ((1.0 - E2) * R_N + h) * np.sin(lat)],
-        axis=-1,
-    )
+    return np.stack(ecef_components(lat, lon, h), axis=-1)
 
 
-def geodetic_from_ecef(r_e):
-    """Geodetic latitude, longitude (rad) and height (m) from ECEF position.
+#: second eccentricity squared e'^2 = e^2 / (1 - e^2)
+EP2 = E2 / (1.0 - E2)
 
-    Bowring's iteration (Groves 2013, section C.2); six iterations bring a
-    point within a few km of the surface to well below a micrometre.
+
+@register_jitable
+def geodetic_components(x, y, z, iterations):
+    """Geodetic latitude, longitude (rad) and height (m) from ECEF x, y, z (m), scalars or arrays.
+
+    Bowring's iteration (Groves 2013, section C.2) from the parametric
+    latitude, ``iterations`` times; the height by the formula valid at all
+    latitudes. The compiled kernels compile this same function.
     """
-    r = np.asarray(r_e, dtype=float)
-    x, y, z = r[..., 0], r[..., 1], r[..., 2]
     lon = np.arctan2(y, x)
     p = np.hypot(x, y)
-    ep2 = E2 / (1.0 - E2)
-    # Bowring's parametric-latitude start and refinement
     beta = np.arctan2(z * A, p * B)
-    for _ in range(6):
-        lat = np.arctan2(z + ep2 * B * np.sin(beta) ** 3, p - E2 * A * np.cos(beta) ** 3)
+    lat = beta
+    for _ in range(iterations):
+        lat = np.arctan2(z + EP2 * B * np.sin(beta) ** 3, p - E2 * A * np.cos(beta) ** 3)
         beta = np.arctan2((1.0 - F) * np.sin(lat), np.cos(lat))
-    _, R_N = radii_of_curvature(lat)
-    # height: stable formula valid at all latitudes
-    h = p * np.cos(lat) + z * np.sin(lat) - A * np.sqrt(1.0 - E2 * np.sin(lat) ** 2)
+    sl = np.sin(lat)
+    h = p * np.cos(lat) + z * sl - A * np.sqrt(1.0 - E2 * sl * sl)
     return lat, lon, h
 
 
-def C_en(lat, lon):
-    """DCM ``C_ne`` transposed: rows are the ENU axes in ECEF, so ``x_n = C_en @ x_e``."""
+def geodetic_from_ecef(r_e):
+    """Geodetic latitude, longitude (rad) and height (m) from ECEF position ``(..., 3)``.
+
+    Bowring's iteration (:func:`geodetic_components`); six iterations bring a
+    point within a few km of the surface to well below a micrometre.
+    """
+    r = np.asarray(r_e, dtype=float)
+    return geodetic_components(r[..., 0], r[..., 1], r[..., 2], 6)
+
+
+@register_jitable
+def C_en_rows(lat, lon):
+    """Rows of :func:`C_en` (the East, North and Up axes in ECEF), each a triple, at latitude, longitude (rad).
+
+    Groves (2013) eq. 2.150; the compiled kernels compile this same function.
+    """
     sl, cl, so, co = np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon)
-    return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
+    return (-so, co, 0.0), (-sl * co, -sl * so, cl), (cl * co, cl * so, sl)
+
+
+def C_en(lat, lon):
+    """DCM ``C_ne`` transposed: rows are the ENU axes in ECEF, so ``x_n = C_en @ x_e``.
+
+    Latitude and longitude (rad) scalars or arrays (broadcast); shape ``(..., 3, 3)``.
+    """
+    rows = C_en_rows(np.asarray(lat, dtype=float), np.asarray(lon, dtype=float))
+    return np.stack([np.stack(np.broadcast_arrays(*row), axis=-1) for row in rows], axis=-2)
 
 
 @dataclass(frozen=True)

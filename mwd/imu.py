@@ -31,9 +31,10 @@ import numpy as np
 import pandas as pd
 
 from . import attitude, earth, magnetics
-from ._fast import inverse_mechanization, nav_to_body
+from ._kernels.imu import inverse_mechanization, nav_to_body
 from .kinematics import DrillingSchedule, Reference, motion_profile
 from .survey import Survey
+from .units import wrap_pi
 
 #: columns of :meth:`IMUData.to_frame`, units in the names
 IMU_COLUMNS = ("t_s", "dtheta_x_rad", "dtheta_y_rad", "dtheta_z_rad", "dv_x_mps", "dv_y_mps", "dv_z_mps")
@@ -101,7 +102,7 @@ def ideal_magnetometer(ref: Reference, date, md_step: float = 100.0) -> np.ndarr
 def _planar_arcs(survey_m: Survey):
     """Signed curvature (1/m) of each course of a well in one vertical plane; ValueError otherwise."""
     azi_horiz = survey_m.azi[survey_m.inc > 1e-9]
-    if azi_horiz.size and np.ptp(np.angle(np.exp(1j * (azi_horiz - azi_horiz[0])))) > 1e-9:
+    if azi_horiz.size and np.ptp(wrap_pi(azi_horiz - azi_horiz[0])) > 1e-9:
         raise ValueError("well: the line/arc method needs a well in one vertical plane "
                          "(straight lines and build or drop arcs at constant azimuth)")
     return np.diff(survey_m.inc) / np.diff(survey_m.md)
@@ -143,9 +144,7 @@ def line_arc_rates(survey_m: Survey, schedule: DrillingSchedule, origin, t):
     v_w = v[:, None] * t_w
     # into the local ENU frame (eq. 3.27 and the tangent-plane rotation)
     lat, lon, h = earth.geodetic_from_local(pos, origin)
-    from .kinematics import _C_en_batch
-
-    R = _C_en_batch(lat, lon) @ earth.C_en(origin.lat, origin.lon).T
+    R = earth.C_en(lat, lon) @ earth.C_en(origin.lat, origin.lon).T
     C_bn = R @ attitude.C_bn_from_inc_azi_tf(inc, azi, tf)
     v_n = np.einsum("nij,nj->ni", R, earth.enu_from_nev(v_w))
     a_n = np.einsum("nij,nj->ni", R, earth.enu_from_nev(a_w))

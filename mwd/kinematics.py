@@ -29,9 +29,10 @@ import numpy as np
 import pandas as pd
 
 from . import attitude, earth
+from ._kernels.kinematics import reference_kernel
 from .earth import SurfaceLocation
 from .survey import Survey
-from .units import DEG
+from .units import DEG, wrap_2pi
 
 #: the thesis' speed options 1, 2, 3 (m/s). The thesis names the options but
 #: gives no values; these are this book's choice, bracketing the 0.1 and
@@ -177,16 +178,6 @@ def motion_profile(md_start: float, md_end: float, schedule: DrillingSchedule) -
                          float(t), stations)
 
 
-def _C_en_batch(lat, lon):  # numpy reference for the compiled kernel (tests)
-    """``C_en`` (rows = ENU axes in ECEF) for arrays of latitude and longitude, shape ``(n, 3, 3)``."""
-    sl, cl, so, co = np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon)
-    C = np.empty(np.shape(lat) + (3, 3))
-    C[..., 0, 0], C[..., 0, 1], C[..., 0, 2] = -so, co, 0.0
-    C[..., 1, 0], C[..., 1, 1], C[..., 1, 2] = -sl * co, -sl * so, cl
-    C[..., 2, 0], C[..., 2, 1], C[..., 2, 2] = cl * co, cl * so, sl
-    return C
-
-
 @dataclass
 class Reference:
     """The true motion of the tool, sampled at the IMU rate. SI units, radians.
@@ -250,7 +241,7 @@ class Reference:
              "lon_deg": self.lon / DEG, "h_m": self.h, "north_m": self.pos_w[:, 0], "east_m": self.pos_w[:, 1],
              "tvd_m": self.pos_w[:, 2], "ve_mps": self.v_n[:, 0], "vn_mps": self.v_n[:, 1], "vu_mps": self.v_n[:, 2],
              "qw": self.q_bn[:, 0], "qx": self.q_bn[:, 1], "qy": self.q_bn[:, 2], "qz": self.q_bn[:, 3],
-             "inc_deg": self.inc / DEG, "azi_deg": self.azi / DEG, "toolface_deg": np.mod(self.tf, 2 * np.pi) / DEG,
+             "inc_deg": self.inc / DEG, "azi_deg": self.azi / DEG, "toolface_deg": wrap_2pi(self.tf) / DEG,
              "mode": self.mode},
             columns=list(REFERENCE_COLUMNS),
         )
@@ -285,8 +276,6 @@ def reference_trajectory(survey_m: Survey, schedule: DrillingSchedule, origin: S
     t = np.arange(n) / schedule.rate_hz
     md, md_rate, md_acc, mode = prof.evaluate(t)
     md = np.clip(md, md_start, md_end)
-    from ._fast import reference_kernel
-
     s_md = survey_m._check_depths(md)
     t_dir, _, pos_w, inc, azi, _ = survey_m._arcs(s_md)
     tf = schedule.initial_toolface + schedule.toolface_rate * (md - md_start) / schedule.speed

@@ -54,7 +54,7 @@ import numpy as np
 import yaml
 from scipy import signal
 
-from . import _fast
+from ._kernels import sensors as _fast
 from .imu import IMUData
 from .kinematics import DRILLING, Reference
 from .units import DEG, G0, HOUR

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _fast
+from . import attitude, earth
+from ._kernels import strapdown as _kernels
 from .imu import IMUData
 from .kinematics import Reference
 
@@ -74,11 +75,11 @@ def mechanize(q0, v0, lat0, lon0, h0, imu: IMUData, t0=0.0, h_ref=None, out_ever
     if hold and np.shape(h_ref) != (n + 1,):
         raise ValueError(f"h_ref: needs {n + 1} heights (one per state), got shape {np.shape(h_ref)}")
     z = np.zeros(3)
-    Q, V, P = _fast.mechanize(np.asarray(q0, float).copy(), np.asarray(v0, float).copy(),
-                              np.array([lat0, lon0, h0], float), imu.dtheta, imu.dv, imu.dt,
-                              z if prev_dtheta is None else np.asarray(prev_dtheta, float),
-                              z if prev_dv is None else np.asarray(prev_dv, float),
-                              np.asarray(h_ref, float) if hold else np.zeros(1), hold, int(out_every))
+    Q, V, P = _kernels.mechanize(np.asarray(q0, float).copy(), np.asarray(v0, float).copy(),
+                                np.array([lat0, lon0, h0], float), imu.dtheta, imu.dv, imu.dt,
+                                z if prev_dtheta is None else np.asarray(prev_dtheta, float),
+                                z if prev_dv is None else np.asarray(prev_dv, float),
+                                np.asarray(h_ref, float) if hold else np.zeros(1), hold, int(out_every))
     t = t0 + imu.dt * out_every * np.arange(Q.shape[0])
     return NavSolution(t, Q, V, P[:, 0], P[:, 1], P[:, 2])
 
@@ -101,7 +102,8 @@ def propagate_batch(q, v, pos, prev_dtheta, prev_dv, dtheta, dv, dt, gyro_bias=N
     # one state (the EKF) runs on one thread: starting threads costs more than the work. Sigma-point
     # batches use both cores; on a machine loaded by other processes that start-up cost grows a lot
     # (5-12 ms per call measured), and PARALLEL_MIN_STEPS can be raised to keep them serial too
-    kernel = _fast.propagate_batch if m > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS else _fast.propagate_batch_serial
+    kernel = (_kernels.propagate_batch if m > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS
+              else _kernels.propagate_batch_serial)
     kernel(q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
 
 
@@ -126,8 +128,6 @@ def solution_errors(ref: Reference, sol: NavSolution, start: int = 0, out_every:
     surface location) and the attitude error ``(m,)``: the angle of the
     rotation between the two attitudes (rad).
     """
-    from . import attitude, earth
-
     idx = start + out_every * np.arange(sol.t.size)
     if idx[-1] >= len(ref):
         raise ValueError(f"sol: {sol.t.size} states from sample {start} every {out_every} run past the reference")

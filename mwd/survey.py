@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .units import DEG, DLS_COURSE_LENGTH, check_length_units
+from ._kernels.survey import RF_SERIES_LIMIT, arc_eval, ratio_factor_ufunc  # noqa: F401 (RF_SERIES_LIMIT: public)
+from .units import DEG, DLS_COURSE_LENGTH, check_length_units, wrap_2pi, wrap_pi
 
 #: names of the survey methods, as the command line spells them
 METHODS = ("mcm", "tangential", "balanced-tangential", "average-angle", "radius-of-curvature", "mercury")
@@ -39,8 +40,6 @@ METHODS = ("mcm", "tangential", "balanced-tangential", "average-angle", "radius-
 SURVEY_COLUMNS = ("MD", "Inc", "Azi")
 #: columns of a computed listing
 LISTING_COLUMNS = ("MD", "Inc", "Azi", "TVD", "North", "East", "DLS")
-#: dogleg (rad) below which the ratio factor uses its series, thesis eq. 3.5
-RF_SERIES_LIMIT = 0.02
 #: Mercury method's default survey-tool length, in metres and in feet (a
 #: 15 ft / 4.57 m instrument section; give the real one when it is known)
 MERCURY_TOOL_LENGTH = {"m": 4.572, "ft": 15.0}
@@ -48,11 +47,6 @@ MERCURY_TOOL_LENGTH = {"m": 4.572, "ft": 15.0}
 
 class SurveyError(ValueError):
     """A survey listing that cannot be used; the message names row and column."""
-
-
-def _wrap_pi(a):
-    """Wrap angle(s) to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
 def direction_nev(inc, azi):
@@ -72,7 +66,7 @@ def inc_azi_from_direction(t, azi_if_vertical=0.0):
     horiz = np.hypot(t[..., 0], t[..., 1])
     inc = np.arctan2(horiz, t[..., 2])
     azi = np.where(horiz < 1e-12, azi_if_vertical, np.arctan2(t[..., 1], t[..., 0]))
-    return inc, np.mod(azi, 2.0 * np.pi)
+    return inc, wrap_2pi(azi)
 
 
 def dogleg(inc1, azi1, inc2, azi2):
@@ -89,25 +83,17 @@ def dogleg(inc1, azi1, inc2, azi2):
 def ratio_factor(beta):
     """Minimum-curvature ratio factor ``RF = (2 / beta) tan(beta / 2)``, thesis eq. 3.4.
 
-    Below :data:`RF_SERIES_LIMIT` the Taylor series of eq. 3.5 is used,
-    ``1 + b^2/12 (1 + b^2/10 (1 + 17 b^2/168 (1 + 31 b^2/306)))``, which is
-    exact to rounding there and avoids 0/0 at a straight course.
+    Below :data:`RF_SERIES_LIMIT` (0.02 rad) the Taylor series of eq. 3.5 is
+    used, ``1 + b^2/12 (1 + b^2/10 (1 + 17 b^2/168 (1 + 31 b^2/306)))``, which
+    is exact to rounding there and avoids 0/0 at a straight course.
+
+    Element-wise on a float or an array of doglegs (rad). The formula is
+    written once, as the scalar :func:`mwd._kernels.survey.ratio_factor` that
+    the compiled filter and survey kernels call; this is its NumPy ufunc (the
+    choice between series and closed form is a branch per element, which one
+    NumPy expression cannot share with compiled scalar code).
     """
-    beta = np.asarray(beta, dtype=float)
-    b2 = beta * beta
-    series = 1.0 + b2 / 12.0 * (1.0 + b2 / 10.0 * (1.0 + 17.0 * b2 / 168.0 * (1.0 + 31.0 * b2 / 306.0)))
-    safe = np.where(beta < RF_SERIES_LIMIT, 1.0, beta)
-    return np.where(beta < RF_SERIES_LIMIT, series, 2.0 / safe * np.tan(0.5 * safe))
-
-
-def _sin_ratio(lam, beta):
-    """``sin(lam beta) / sin(beta)`` with its series for small ``beta``."""
-    lam = np.asarray(lam, dtype=float)
-    beta = np.asarray(beta, dtype=float)
-    small = beta < 1e-4
-    safe = np.where(small, 1.0, beta)
-    exact = np.sin(lam * safe) / np.sin(safe)
-    return np.where(small, lam * (1.0 + (1.0 - lam * lam) * beta * beta / 6.0), exact)
+    return ratio_factor_ufunc(np.asarray(beta, dtype=float))
 
 
 def _sinc(u):
@@ -156,9 +142,9 @@ def course_displacements(md, inc, azi, method="mcm", tool_length=None):
             )
         return 0.5 * (dmd - L) * (t1 + t2) + L * t2
     if method == "average-angle":
-        return dmd * direction_nev(0.5 * (i1 + i2), a1 + 0.5 * _wrap_pi(a2 - a1))
+        return dmd * direction_nev(0.5 * (i1 + i2), a1 + 0.5 * wrap_pi(a2 - a1))
     if method == "radius-of-curvature":
-        di, da = i2 - i1, _wrap_pi(a2 - a1)
+        di, da = i2 - i1, wrap_pi(a2 - a1)
         im, am = 0.5 * (i1 + i2), a1 + 0.5 * da
         k_i = _sinc(0.5 * di)  # (sin I2 - sin I1)/dI = cos Im * k_i ; (cos I1 - cos I2)/dI = sin Im * k_i
         k_a = _sinc(0.5 * da)
@@ -266,7 +252,7 @@ class Survey:
         check_length_units(self.units)
         self.md = np.asarray(self.md, dtype=float).copy()
         self.inc = np.asarray(self.inc, dtype=float).copy()
-        self.azi = np.mod(np.asarray(self.azi, dtype=float), 2.0 * np.pi)
+        self.azi = wrap_2pi(np.asarray(self.azi, dtype=float))
         validate_listing(self.md, self.inc / DEG, self.azi / DEG)
         if self.tie_on is None:
             self.tie_on = (float(self.md[0]), 0.0, 0.0)
@@ -316,8 +302,6 @@ class Survey:
 
     def _arcs(self, s):
         """Tangent, dt/ds, position, inclination, azimuth at depths ``s`` (compiled kernel)."""
-        from ._fast import arc_eval
-
         if self._arc_data is None:
             t_st = direction_nev(self.inc, self.azi)
             beta = dogleg(self.inc[:-1], self.azi[:-1], self.inc[1:], self.azi[1:])
@@ -401,7 +385,7 @@ class Survey:
         else:
             md, inc, azi, pos, d = self.md, self.inc, self.azi, self.positions(method, tool_length), self.dls()
         return pd.DataFrame(
-            {"MD": md, "Inc": inc / DEG, "Azi": np.mod(azi, 2 * np.pi) / DEG, "TVD": pos[:, 2],
+            {"MD": md, "Inc": inc / DEG, "Azi": wrap_2pi(azi) / DEG, "TVD": pos[:, 2],
              "North": pos[:, 0], "East": pos[:, 1], "DLS": d},
             columns=list(LISTING_COLUMNS),
         )

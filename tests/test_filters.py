@@ -148,7 +148,7 @@ def test_ukf_sigma_points_are_filterpys(short_scenario):
 
 
 def test_compiled_local_coordinates_are_earths(site):
-    from mwd import _fast, earth
+    from mwd import earth
 
     pos = np.array([[site.lat, site.lon, site.h], [site.lat - 1e-4, site.lon + 2e-4, site.h - 600.0],
                     [site.lat + 0.01, site.lon - 0.02, -50.0]])

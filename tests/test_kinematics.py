@@ -56,7 +56,7 @@ def test_reference_velocity_is_the_derivative_of_position(case1_reference):
     idx = np.arange(1, len(ref) - 1, 1231)
     r = earth.ecef_from_geodetic(ref.lat, ref.lon, ref.h)
     v_e = (r[idx + 1] - r[idx - 1]) / (2 * ref.dt)
-    v_n = np.einsum("nij,nj->ni", kinematics._C_en_batch(ref.lat[idx], ref.lon[idx]), v_e)
+    v_n = np.einsum("nij,nj->ni", earth.C_en(ref.lat[idx], ref.lon[idx]), v_e)
     # central differences are exact to O(dt^2 jerk); accelerations switch at phase changes
     assert np.abs(v_n - ref.v_n[idx]).max() < 1e-6
 
@@ -89,7 +89,7 @@ def test_reference_matches_plain_numpy(case1_reference, s_well, site):
     idx = np.arange(0, len(ref), 4999)
     inc, azi, pos, _ = s_well.at(ref.md[idx])
     lat, lon, h = earth.geodetic_from_local(pos, site)
-    R = kinematics._C_en_batch(lat, lon) @ earth.C_en(site.lat, site.lon).T
+    R = earth.C_en(lat, lon) @ earth.C_en(site.lat, site.lon).T
     q = attitude.quat_from_C(R @ attitude.C_bn_from_inc_azi_tf(inc, azi, ref.tf[idx]))
     np.testing.assert_allclose(ref.q_bn[idx], q, atol=1e-14)
     np.testing.assert_allclose(ref.lat[idx], lat, atol=1e-14)
