@@ -39,6 +39,7 @@ import numpy as np
 
 from .attitude import C_bn_from_inc_azi_tf
 from .earth import SurfaceLocation, T_NEV_ENU
+from .units import wrap_2pi, wrap_pi
 
 #: first and last dates the IGRF-14 coefficients cover
 IGRF_VALID_FROM = _dt.date(1900, 1, 1)
@@ -207,13 +208,12 @@ def survey_from_readings(f_b, B_b):
     vertical = trans <= 1e-12 * np.maximum(np.abs(fy), 1e-300)
     tf = np.where(vertical, np.arctan2(-Bx, Bz), tf)
     azi = np.where(vertical, 0.0, azi)
-    two_pi = 2.0 * np.pi
-    return inc, np.mod(azi, two_pi), np.mod(tf, two_pi)
+    return inc, wrap_2pi(azi), wrap_2pi(tf)
 
 
 def true_azimuth(azi_mag, declination):
     """True azimuth (rad) in [0, 2 pi) from magnetic azimuth and declination (east positive)."""
-    return np.mod(np.asarray(azi_mag) + declination, 2.0 * np.pi)
+    return wrap_2pi(np.asarray(azi_mag) + declination)
 
 
 def survey_quality(f_b, B_b):
@@ -248,6 +248,6 @@ def azimuth_error_from_axial_interference(inc, azi_mag, field: MagneticField, de
                           np.zeros_like(B_b[..., 1])], axis=-1)
     _, azi, _ = survey_from_readings(f_b, B_b)
     d = azi - np.asarray(azi_mag)
-    d = np.pi - np.mod(np.pi - d, 2.0 * np.pi)
+    d = wrap_pi(d)
     # in a vertical hole azimuth is undefined; the error's limit there is 0
     return np.where(np.sin(inc) == 0.0, 0.0, d)

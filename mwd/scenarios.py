@@ -311,7 +311,7 @@ def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
     """
     import pandas as pd
 
-    from . import attitude, strapdown
+    from . import attitude, strapdown, units
 
     terms = tuple(scn.terms if terms is None else terms)
     bad = [t for t in terms if t not in sensors.TERMS]
@@ -328,7 +328,7 @@ def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
                for j in stands]
     ends = np.array([b for _, b in windows])
     i_t, a_t, t_t = attitude.inc_azi_tf_from_C_bn(ref.C_bn(ends))
-    wrap = lambda x: np.angle(np.exp(1j * x)) / DEG  # noqa: E731
+    wrap = lambda x: units.wrap_pi(x) / DEG  # noqa: E731
     rows = {}
     for term in terms:
         e = []
