@@ -30,7 +30,7 @@ vectors fix a rotation. This module offers
 * :func:`gyrocompass_heading_error`: how far off north a gyrocompass is for
   a given horizontal gyro bias, angle random walk and averaging time.
 
-Why the thesis does not gyrocompass (design.md §4): the horizontal Earth rate
+Why the thesis does not gyrocompass: the horizontal Earth rate
 at the thesis' site (51.2 deg N) is ``omega_ie cos(lat)`` = 9.43 deg/h, so a
 4 deg/h gyro bias (Table 5-1) turns north by ``atan(4 / 9.43)`` = 23 deg, and
 the thesis' 1.5 deg/sqrt(h) angle random walk alone leaves a 1-sigma heading
@@ -65,8 +65,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import earth
-from .units import G0
+from . import attitude, earth, filters
+from .units import G0, wrap_2pi
 
 __all__ = [
     "leveling", "coarse_alignment", "coarse_alignment_accuracy", "magnetic_alignment", "two_position_alignment",
@@ -180,7 +180,7 @@ def leveling(f_b):
     inc = float(np.arctan2(trans, -fy))
     if trans <= 1e-12 * max(abs(fy), 1e-300):
         return inc, float("nan")
-    return inc, float(np.mod(np.arctan2(-fx, fz), 2.0 * np.pi))
+    return inc, float(wrap_2pi(np.arctan2(-fx, fz)))
 
 
 def coarse_alignment(f_b, omega_b, lat):
@@ -320,10 +320,8 @@ def attitude_error(C_bn_est, C_bn):
     -------
     array (..., 3)
     """
-    from .attitude import quat_from_C
-
     E = np.asarray(C_bn_est, dtype=float) @ np.swapaxes(np.asarray(C_bn, dtype=float), -1, -2)
-    q = quat_from_C(E)
+    q = attitude.quat_from_C(E)
     v = q[..., 1:]
     s = np.linalg.norm(v, axis=-1, keepdims=True)
     angle = 2.0 * np.arctan2(s, q[..., :1])
@@ -637,8 +635,6 @@ def fine_alignment(dtheta, dv, dt, C_bn0, lat, lon, h, *, update_rate=1.0, zupt_
     filter_config : :class:`mwd.filters.FilterConfig`, optional
         Process noise and the other initial standard deviations.
     """
-    from . import attitude, filters
-
     dtheta = np.asarray(dtheta, dtype=float)
     dv = np.asarray(dv, dtype=float)
     if dtheta.ndim != 2 or dtheta.shape[1] != 3 or dv.shape != dtheta.shape:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import earth
 from .units import HOUR
 
 _PANELS = (
@@ -48,8 +49,6 @@ def error_figure(errors, title="", outages=(), zoom=None):
 def trajectory_figure(res):
     """Estimated against reference path, plan and section views (the thesis' Figs. 5-9, 5-15)."""
     import matplotlib.pyplot as plt
-
-    from . import earth
 
     est = res.estimates
     pos = earth.local_from_geodetic(est.pos[:, 0], est.pos[:, 1], est.pos[:, 2], res.ref.origin)
