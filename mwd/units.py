@@ -20,8 +20,6 @@ NT = 1e-9
 
 #: course length to which dogleg severity is referred, per unit system
 DLS_COURSE_LENGTH = {"m": 30.0, "ft": 100.0}
-#: text of the DLS unit per unit system
-DLS_UNIT_LABEL = {"m": "deg/30 m", "ft": "deg/100 ft"}
 #: length of one unit in metres
 LENGTH_UNIT = {"m": 1.0, "ft": FT}
 
