@@ -1,4 +1,4 @@
-"""Speed of the sensor error models on the thesis' Case 1 run (issue 4).
+"""Speed of the sensor error models on the thesis' Case 1 run.
 
 All six IMU axes plus the magnetometer, every term on (thesis Table 5-1
 preset, drilling vibration, Case 5's shocks), for the whole Case 1 run

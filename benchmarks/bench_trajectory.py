@@ -1,7 +1,7 @@
 """Speed of the trajectory, error-free IMU and strapdown kernels on the thesis' Case 1 run.
 
 Case 1: the reconstructed Table 5-4 S-well drilled at 0.1 m/s, 100 Hz,
-stops of 300 s every 30 m: about 1.7 million samples. Targets (issue 3):
+stops of 300 s every 30 m: about 1.7 million samples. Targets:
 generation (reference + error-free IMU) <= 2 s; one free-inertial
 trajectory over the whole run <= 1 s; 31 states together <= 10 s.
 Times are the best of three runs after a warm-up call (numba compiles on

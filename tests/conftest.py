@@ -11,7 +11,7 @@ from mwd.units import DEG
 
 
 def s_well_survey():
-    """Stations of the thesis' Table 5-4 well read as 2.8 deg/10 m (design.md section 4).
+    """Stations of the thesis' Table 5-4 well read as 2.8 deg/10 m (R = 10 m / 2.8 deg).
 
     Built here from the geometry alone (R = 10 m / 2.8 deg), independently of
     mwd.planning, so the kinematics tests do not depend on the planner.

@@ -8,7 +8,7 @@ Outside references:
 * WGS-84 Earth rate omega_ie = 7.292115e-5 rad/s (NIMA TR8350.2 table 3.1):
   the horizontal Earth rate at 51.2123 deg N is 9.42 deg/h, so a 4 deg/h
   bias turns north by atan(4 / 9.42) = 23.0 deg (24.3 deg to first order,
-  25.1 deg at worst over the bias direction) - design.md §4.
+  25.1 deg at worst over the bias direction).
 * Thesis eqs. 5.1-5.3 (after Zhao et al. 2011): tilts b/g, heading error
   from the east gyro drift and east accelerometer bias (signs: our own
   derivation, see mwd.alignment.coarse_alignment_accuracy).
@@ -184,7 +184,7 @@ def test_coarse_alignment_errors_follow_eqs_5_1_to_5_3(site, inc_deg, azi_deg, t
 # --------------------------------------------------------------------------
 
 def test_mems_gyro_bias_of_4_deg_per_hour_cannot_find_north(site, vertical):
-    # design.md §4 / WGS-84 Earth rate: horizontal rate 9.42 deg/h at 51.2 deg N
+    # WGS-84 Earth rate (TR8350.2 table 3.1): horizontal rate 9.42 deg/h at 51.2 deg N
     ref, ideal = vertical
     C = ref.C_bn(0)
     w_h = earth.OMEGA_IE * np.cos(site.lat)

@@ -161,7 +161,7 @@ def test_plan_command_lists_the_table_5_4_well():
     assert list(df.columns) == ["MD", "Inc", "Azi", "TVD", "North", "East", "DLS", "Point"]
     pts = df[df.Point != ""].set_index("Point")
     assert list(pts.index) == ["KOP", "EOB", "DOP", "EOD", "TD"]
-    # design.md section 4: read as 2.8 deg/10 m the table gives an S-well of about 803 m MD
+    # thesis Table 5-4 read as 2.8 deg/10 m (R = 10 m / 2.8 deg) gives an S-well of about 803 m MD
     assert pts.loc["TD", "MD"] == pytest.approx(803.1, abs=0.1)
     assert pts.loc["DOP", "TVD"] == pytest.approx(357.74, abs=1e-3)
     assert pts.loc["TD", "TVD"] == pytest.approx(607.06, abs=1e-3)

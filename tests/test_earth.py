@@ -43,7 +43,7 @@ def test_radii_of_curvature():
 def test_earth_rate_and_transport_rate():
     w = earth.earth_rate_n(51.2123 * DEG)
     assert np.linalg.norm(w) == pytest.approx(earth.OMEGA_IE, rel=1e-15)
-    # design.md: the horizontal earth rate at 51 deg N is about 9.4 deg/h
+    # omega_ie cos(51.2123 deg) with TR8350.2's omega_ie: about 9.43 deg/h
     assert w[1] / DEG * 3600 == pytest.approx(9.43, abs=0.01)
     assert w[0] == 0
     v = np.array([3.0, 4.0, 0.5])

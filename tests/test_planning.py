@@ -173,7 +173,7 @@ def test_table_5_4_reconstruction():
     R1 = 30.0 / (8.4 * DEG)  # 2.8 deg/10 m, thesis eq. 3.14
     pt = w.point_table()
     assert list(pt.index) == ["KOP", "EOB", "DOP", "EOD", "TD"]
-    assert pt.loc["TD", "MD"] == pytest.approx(803.0, abs=1.0)  # design.md: about 803 m MD
+    assert pt.loc["TD", "MD"] == pytest.approx(803.0, abs=1.0)  # Table 5-4 read as 2.8 deg/10 m: about 803 m MD
     assert pt.loc["KOP", "TVD"] == pytest.approx(29.54, abs=1e-12)
     assert pt.loc["EOB", "TVD"] == pytest.approx(29.54 + R1 * math.sin(50 * DEG), abs=1e-9)
     assert pt.loc["EOB", "MD"] == pytest.approx(29.54 + R1 * 50 * DEG, abs=1e-9)
@@ -187,7 +187,7 @@ def test_table_5_4_reconstruction():
     o = earth.SurfaceLocation.from_degrees(51.2123, -114.0248, 1119.0)
     nev = earth.local_from_geodetic(51.0841 * DEG, -114.1339 * DEG, 511.94, o)
     bearing = math.degrees(math.atan2(nev[1], nev[0])) % 360
-    assert np.hypot(nev[0], nev[1]) == pytest.approx(16178, abs=1)  # design.md: about 16 km away
+    assert np.hypot(nev[0], nev[1]) == pytest.approx(16178, abs=1)  # Table 5-4's TD coordinates: ~16 km away
     assert pt.loc["TD", "Azi"] == pytest.approx(bearing, abs=1e-3)  # the YAML writes it to 3 decimals
     assert w.surface == o
     # the 30 m listing with the key points

@@ -257,7 +257,7 @@ def test_preset_values_in_datasheet_units():
     assert m.gyro.bias_instability == pytest.approx(0.5 * DEG / 3600)
     assert m.accel.white_noise == pytest.approx(0.06 / 60)  # 0.06 m/s/sqrt(h)
     t = sensors.load_preset("thesis_table_5_1")
-    assert t.gyro.white_noise == pytest.approx(10 * m.gyro.white_noise)  # design.md: ten times the datasheet
+    assert t.gyro.white_noise == pytest.approx(10 * m.gyro.white_noise)  # Table 5-1: ten times the datasheet's
     assert t.accel.white_noise == pytest.approx(60e-6 * G0)  # 60 ug/sqrt(Hz)
     assert t.accel.bias == pytest.approx(0.75e-3 * G0)
 

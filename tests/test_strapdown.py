@@ -1,6 +1,6 @@
 """Tests of mwd.strapdown: the zero test and the physics of free-inertial errors.
 
-The zero test (design.md section 6): error-free IMU data of the
+The zero test: error-free IMU data of the
 reconstructed Table 5-4 well at 0.1 m/s pushed through the mechanization give
 back the reference. Outside references for the error physics: the vertical
 channel's instability, dh'' = (2 g / R) dh, so dh(t) = dh0 cosh(t / tau) with
