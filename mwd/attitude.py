@@ -128,7 +128,7 @@ def inc_azi_tf_from_C_bn(C_bn):
 # quaternions (Hamilton, scalar first)
 # --------------------------------------------------------------------------
 
-@register_jitable
+@register_jitable(inline="always")
 def quat_product(pw, px, py, pz, qw, qx, qy, qz):
     """Components ``(w, x, y, z)`` of the Hamilton product ``p * q`` from the components of ``p`` and ``q``.
 
@@ -163,26 +163,26 @@ def quat_normalize(q):
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
-@register_jitable
-def dcm_rows(w, x, y, z):
-    """The three rows of the DCM of the unit quaternion ``(w, x, y, z)``, each a triple of entries.
+@register_jitable(inline="always")
+def dcm_entries(w, x, y, z):
+    """The nine entries, row by row, of the DCM of the unit quaternion ``(w, x, y, z)``.
 
     Groves (2013) eq. 2.34. Plain arithmetic on scalars or arrays:
     :func:`C_from_quat` stacks it and the compiled kernels compile this same
     function (:func:`mwd._kernels.attitude.dcm`).
     """
-    return ((w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            (2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)),
-            (2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z))
+    return (w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z)
 
 
 def C_from_quat(q):
     """DCM from a unit quaternion: ``C(q) v = q * v * conj(q)``. Shape ``(..., 3, 3)``.
 
-    Groves (2013) eq. 2.34 (:func:`dcm_rows` stacked).
+    Groves (2013) eq. 2.34 (:func:`dcm_entries` stacked).
     """
     q = np.asarray(q, dtype=float)
-    return np.stack([np.stack(row, -1) for row in dcm_rows(*np.moveaxis(q, -1, 0))], axis=-2)
+    return np.stack(dcm_entries(*np.moveaxis(q, -1, 0)), axis=-1).reshape(q.shape[:-1] + (3, 3))
 
 
 def quat_from_C(C):

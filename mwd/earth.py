@@ -12,10 +12,11 @@ in metres. Array arguments broadcast.
 Each formula is written once here. The scalar ones (:func:`radii_of_curvature`,
 :func:`normal_gravity`, :func:`earth_rate_components`,
 :func:`transport_rate_components`, :func:`ecef_components`,
-:func:`geodetic_components`, :func:`C_en_rows`) use only arithmetic and NumPy functions that
-numba also compiles for floats, and are marked ``register_jitable`` (callable
-from compiled code); the kernels of :mod:`mwd._kernels.earth` compile these
-same functions, and the array functions here build on them.
+:func:`geodetic_components`, :func:`C_en_rows`) use only arithmetic and NumPy
+functions that numba also compiles for floats, and are marked
+``register_jitable`` (callable from compiled code): the kernels of
+:mod:`mwd._kernels.earth` compile these same functions, and the array
+functions here build on them.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ K_SOMIGLIANA = 0.00193185265241
 M_RATIO = OMEGA_IE**2 * A**2 * B / GM
 
 
-@register_jitable
+@register_jitable(inline="always")
 def radii_of_curvature(lat):
     """Meridian and prime-vertical radii of curvature.
 
@@ -69,7 +70,7 @@ def radii_of_curvature(lat):
     return A * (1.0 - E2) / (w * np.sqrt(w)), A / np.sqrt(w)
 
 
-@register_jitable
+@register_jitable(inline="always")
 def normal_gravity(lat, h=0.0):
     """Magnitude of WGS-84 normal gravity at geodetic latitude and height.
 
@@ -106,7 +107,7 @@ def gravity_n(lat, h=0.0):
     return out
 
 
-@register_jitable
+@register_jitable(inline="always")
 def earth_rate_components(lat):
     """North and Up components (rad/s) of the Earth rate in ENU; its East component is zero.
 
@@ -127,17 +128,18 @@ def earth_rate_n(lat):
     return out
 
 
-@register_jitable
+@register_jitable(inline="always")
 def transport_rate_components(lat, h, v_e, v_n):
     """East, North and Up components (rad/s) of the transport rate ``omega_en^n`` in ENU.
 
     ``(-v_N/(R_M+h), v_E/(R_N+h), v_E tan(lat)/(R_N+h))``, Noureldin et al.
     (2013) eq. 5.8, from latitude (rad), height (m) and the East and North
     velocity (m/s); scalars or arrays. The compiled kernels compile this same
-    function.
+    function; ``tan(lat)`` is written ``sin(lat) / cos(lat)`` so that the
+    mechanization step shares one sine and cosine among all its Earth terms.
     """
     R_M, R_N = radii_of_curvature(lat)
-    return -v_n / (R_M + h), v_e / (R_N + h), v_e * np.tan(lat) / (R_N + h)
+    return -v_n / (R_M + h), v_e / (R_N + h), v_e * np.sin(lat) / (np.cos(lat) * (R_N + h))
 
 
 def transport_rate_n(lat, h, v_n):
@@ -182,7 +184,7 @@ T_NEV_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 # geodetic <-> ECEF <-> local
 # --------------------------------------------------------------------------
 
-@register_jitable
+@register_jitable(inline="always")
 def ecef_components(lat, lon, h):
     """ECEF x, y, z (m) from geodetic coordinates (rad, rad, m), scalars or arrays.
 
@@ -206,7 +208,7 @@ def ecef_from_geodetic(lat, lon, h):
 EP2 = E2 / (1.0 - E2)
 
 
-@register_jitable
+@register_jitable(inline="always")
 def geodetic_components(x, y, z, iterations):
     """Geodetic latitude, longitude (rad) and height (m) from ECEF x, y, z (m), scalars or arrays.
 

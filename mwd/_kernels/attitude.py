@@ -1,7 +1,7 @@
 """Quaternion and DCM helpers of the kernels (conventions of :mod:`mwd.attitude`).
 
 The quaternion product and the DCM are :func:`mwd.attitude.quat_product` and
-:func:`mwd.attitude.dcm_rows` compiled. The rotation-vector quaternion and
+:func:`mwd.attitude.dcm_entries` compiled. The rotation-vector quaternion and
 Shepperd's method write into caller-supplied arrays and keep their own
 scalar form (a cosine series below 1e-4 rad, a branch per largest
 component); ``tests/test_kernels.py`` checks them against
@@ -15,8 +15,8 @@ from numba import njit
 
 from .. import attitude
 
-_quat_product = njit(cache=True)(attitude.quat_product)
-_dcm_rows = njit(cache=True)(attitude.dcm_rows)
+_quat_product = njit(cache=True, inline="always")(attitude.quat_product)
+_dcm_entries = njit(cache=True, inline="always")(attitude.dcm_entries)
 
 
 @njit(cache=True, inline="always")
@@ -29,10 +29,10 @@ def qmul(p, q, out):
 @njit(cache=True, inline="always")
 def dcm(q, C):
     """DCM (3, 3) of the unit quaternion ``q`` (4,) into ``C``: :func:`mwd.attitude.C_from_quat`."""
-    r = _dcm_rows(q[0], q[1], q[2], q[3])
-    C[0, 0], C[0, 1], C[0, 2] = r[0][0], r[0][1], r[0][2]
-    C[1, 0], C[1, 1], C[1, 2] = r[1][0], r[1][1], r[1][2]
-    C[2, 0], C[2, 1], C[2, 2] = r[2][0], r[2][1], r[2][2]
+    e = _dcm_entries(q[0], q[1], q[2], q[3])
+    C[0, 0], C[0, 1], C[0, 2] = e[0], e[1], e[2]
+    C[1, 0], C[1, 1], C[1, 2] = e[3], e[4], e[5]
+    C[2, 0], C[2, 1], C[2, 2] = e[6], e[7], e[8]
 
 
 @njit(cache=True, inline="always")

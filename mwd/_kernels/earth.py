@@ -9,17 +9,17 @@ from numba import njit
 from .. import earth
 
 #: :func:`mwd.earth.normal_gravity` compiled: WGS-84 normal gravity (m/s^2) at latitude (rad), height (m)
-gravity = njit(cache=True)(earth.normal_gravity)
+gravity = njit(cache=True, inline="always")(earth.normal_gravity)
 #: :func:`mwd.earth.radii_of_curvature` compiled: ``R_M, R_N`` (m) at latitude (rad)
-radii = njit(cache=True)(earth.radii_of_curvature)
+radii = njit(cache=True, inline="always")(earth.radii_of_curvature)
 #: :func:`mwd.earth.earth_rate_components` compiled: North and Up Earth rate (rad/s) at latitude (rad)
-earth_rate = njit(cache=True)(earth.earth_rate_components)
+earth_rate = njit(cache=True, inline="always")(earth.earth_rate_components)
 #: :func:`mwd.earth.transport_rate_components` compiled: ENU transport rate (rad/s) from lat, h, v_E, v_N
-transport_rate = njit(cache=True)(earth.transport_rate_components)
+transport_rate = njit(cache=True, inline="always")(earth.transport_rate_components)
 #: :func:`mwd.earth.ecef_components` compiled: ECEF x, y, z (m) from lat, lon (rad), h (m)
-ecef = njit(cache=True)(earth.ecef_components)
+ecef = njit(cache=True, inline="always")(earth.ecef_components)
 #: :func:`mwd.earth.geodetic_components` compiled: lat, lon (rad), h (m) from ECEF x, y, z and an iteration count
-geodetic = njit(cache=True)(earth.geodetic_components)
+geodetic = njit(cache=True, inline="always")(earth.geodetic_components)
 
 
 @njit(cache=True, inline="always")
