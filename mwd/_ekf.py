@@ -11,31 +11,22 @@ dispatch of :mod:`mwd.updates`; nothing here knows a kind by name. The tests
 run both on the same data and compare. Nothing here is public API.
 
 numba caches a compiled function by its own source file only, while the
-loop inlines the kernels of :mod:`mwd.updates` and :mod:`mwd._fast`; the
-loop is therefore built with a stamp of those files' sources, so that its
-cache is rebuilt when they change.
+loop inlines the kernels of :mod:`mwd.updates` and :mod:`mwd._kernels`;
+:mod:`mwd._kernels` drops the package's numba caches when any of those
+sources changed (see ``_kernels._SOURCES``).
 """
 
-import hashlib
 import math
 
 import numpy as np
 from numba import njit
 
-from . import _fast, updates
-from ._fast import _propagate_state, boxplus_kernel, dcm, gravity, nav_rates, radii
-from .units import wrap_pi
+from ._kernels.attitude import dcm
+from ._kernels.earth import gravity, nav_rates, radii
+from ._kernels.filters import boxplus_kernel
+from ._kernels.strapdown import _propagate_state
+from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, compiled_noise
-
-_wrap = njit(cache=True, inline="always")(wrap_pi)
-
-
-def _source_stamp(*modules):
-    h = hashlib.sha256()
-    for m in modules:
-        with open(m.__file__, "rb") as f:
-            h.update(f.read())
-    return h.hexdigest()
 
 
 @njit(cache=True)
@@ -58,169 +49,160 @@ def _cholesky(A, L):
     return True
 
 
-def _make_ekf_run(stamp):
-    @njit(cache=True)
-    def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
-                qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts):
-        """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
+@njit(cache=True)
+def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
+            qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts):
+    """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
-        ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
-        :class:`mwd.updates.EpochTable` of the epochs. Returns ``(-1, 0)`` on
-        success, or ``(epoch, stage)`` where the covariance stopped being
-        positive definite: stage 0 the innovation covariance of the epoch's
-        update, 1 the covariance after it.
-        """
-        if len(stamp) == 0:  # the source stamp only keys numba's cache
-            return -1, 0
-        n_ep = ep_k.shape[0]
-        N = 15
-        I15 = np.eye(N)
-        pdth = np.zeros((1, 3))
-        pdv = np.zeros((1, 3))
-        wie = np.empty(3)
-        wen = np.empty(3)
-        C = np.empty((3, 3))
-        tmp = np.empty(3)
-        F = np.zeros((N, N))
-        n_kinds = rows.shape[0]
-        n_z = 0
+    ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
+    :class:`mwd.updates.EpochTable` of the epochs. Returns ``(-1, 0)`` on
+    success, or ``(epoch, stage)`` where the covariance stopped being
+    positive definite: stage 0 the innovation covariance of the epoch's
+    update, 1 the covariance after it.
+    """
+    n_ep = ep_k.shape[0]
+    N = 15
+    I15 = np.eye(N)
+    pdth = np.zeros((1, 3))
+    pdv = np.zeros((1, 3))
+    wie = np.empty(3)
+    wen = np.empty(3)
+    C = np.empty((3, 3))
+    tmp = np.empty(3)
+    F = np.zeros((N, N))
+    n_kinds = rows.shape[0]
+    n_z = 0
+    for u in range(n_kinds):
+        n_z += rows[u]
+    kinds = np.empty(n_kinds, np.int64)
+    nrow = np.empty(n_kinds, np.int64)
+    z = np.empty(n_z)
+    Rd = np.empty(n_z)
+    ang = np.zeros(n_z, np.bool_)
+    Z = np.empty((2 * N + 1, n_z))
+    L = np.empty((n_z, n_z))
+    LP = np.empty((N, N))
+    k_prev = k_start
+    for j in range(n_ep):
+        k = ep_k[j]
+        # ---- prediction
+        if k_prev > 0:
+            for a in range(3):
+                pdth[0, a] = dtheta[k_prev - 1, a]
+                pdv[0, a] = dv[k_prev - 1, a]
+        else:
+            pdth[:] = 0.0
+            pdv[:] = 0.0
+        T = dt * (k - k_prev)
+        q_start = q[0].copy()
+        _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
+        qm = np.empty(4)
+        if mid:
+            sgn = 1.0 if (q_start[0] * q[0, 0] + q_start[1] * q[0, 1] + q_start[2] * q[0, 2]
+                          + q_start[3] * q[0, 3]) >= 0.0 else -1.0
+            for a in range(4):
+                qm[a] = q_start[a] + sgn * q[0, a]
+            nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
+            for a in range(4):
+                qm[a] /= nq
+        else:
+            qm[:] = q_start
+        dcm(qm, C)
+        lat, h = pos[0, 0], pos[0, 2]
+        RM, RN = radii(lat)
+        nav_rates(lat, h, v[0, 0], v[0, 1], wie, wen)
+        g = gravity(lat, h)
+        F[:] = 0.0
+        for a in range(3):
+            F[a, 3 + a] = 1.0
+        w2 = 2.0 * wie + wen
+        F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
+        F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
+        w1 = wie + wen
+        F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
+        F[6, 4] = 1.0 / (RM + h)
+        F[7, 3] = -1.0 / (RN + h)
+        F[8, 3] = -math.tan(lat) / (RN + h)
+        for a in range(3):
+            for b in range(3):
+                F[6 + a, 9 + b] = -C[a, b]
+                F[3 + a, 12 + b] = -C[a, b]
+        fb = np.zeros(3)
+        for kk in range(k_prev, k):
+            for a in range(3):
+                fb[a] += dv[kk, a]
+        for a in range(3):
+            fb[a] = fb[a] / T - ba[0, a]
+        fn = C @ fb
+        F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
+        Phi = I15 + F * T + 0.5 * (F @ F) * T * T
+        P[:, :] = Phi @ P @ Phi.T
+        for a in range(N):
+            P[a, a] += qdiag[a] * T
+        P[:, :] = 0.5 * (P + P.T)
+        k_prev = k
+        # ---- the epoch's updates, stacked in the order of the kinds
+        nu_ = 0
+        m = 0
         for u in range(n_kinds):
-            n_z += rows[u]
-        kinds = np.empty(n_kinds, np.int64)
-        nrow = np.empty(n_kinds, np.int64)
-        z = np.empty(n_z)
-        Rd = np.empty(n_z)
-        ang = np.zeros(n_z, np.bool_)
-        Z = np.empty((2 * N + 1, n_z))
-        L = np.empty((n_z, n_z))
-        LP = np.empty((N, N))
-        k_prev = k_start
-        for j in range(n_ep):
-            k = ep_k[j]
-            # ---- prediction
-            if k_prev > 0:
-                for a in range(3):
-                    pdth[0, a] = dtheta[k_prev - 1, a]
-                    pdv[0, a] = dv[k_prev - 1, a]
-            else:
-                pdth[:] = 0.0
-                pdv[:] = 0.0
-            T = dt * (k - k_prev)
-            q_start = q[0].copy()
-            _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
-            qm = np.empty(4)
-            if mid:
-                sgn = 1.0 if (q_start[0] * q[0, 0] + q_start[1] * q[0, 1] + q_start[2] * q[0, 2]
-                              + q_start[3] * q[0, 3]) >= 0.0 else -1.0
-                for a in range(4):
-                    qm[a] = q_start[a] + sgn * q[0, a]
-                nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
-                for a in range(4):
-                    qm[a] /= nq
-            else:
-                qm[:] = q_start
-            dcm(qm, C)
-            lat, h = pos[0, 0], pos[0, 2]
-            RM, RN = radii(lat)
-            nav_rates(lat, h, v[0, 0], v[0, 1], wie, wen)
-            g = gravity(lat, h)
-            F[:] = 0.0
-            for a in range(3):
-                F[a, 3 + a] = 1.0
-            w2 = 2.0 * wie + wen
-            F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
-            F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
-            w1 = wie + wen
-            F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
-            F[6, 4] = 1.0 / (RM + h)
-            F[7, 3] = -1.0 / (RN + h)
-            F[8, 3] = -math.tan(lat) / (RN + h)
-            for a in range(3):
-                for b in range(3):
-                    F[6 + a, 9 + b] = -C[a, b]
-                    F[3 + a, 12 + b] = -C[a, b]
-            fb = np.zeros(3)
-            for kk in range(k_prev, k):
-                for a in range(3):
-                    fb[a] += dv[kk, a]
-            for a in range(3):
-                fb[a] = fb[a] / T - ba[0, a]
-            fn = C @ fb
-            F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
-            Phi = I15 + F * T + 0.5 * (F @ F) * T * T
-            P[:, :] = Phi @ P @ Phi.T
-            for a in range(N):
-                P[a, a] += qdiag[a] * T
-            P[:, :] = 0.5 * (P + P.T)
-            k_prev = k
-            # ---- the epoch's updates, stacked in the order of the kinds
-            nu_ = 0
-            m = 0
-            for u in range(n_kinds):
-                if avail[j, u]:
-                    nr = rows[u]
-                    compiled_noise(u, q[0], tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
-                    for a in range(nr):
-                        z[m + a] = tab_z[j, u, a]
-                        ang[m + a] = angles[u, a]
-                    kinds[nu_], nrow[nu_] = u, nr
-                    counts[u] += 1
-                    nu_ += 1
-                    m += nr
-            if nu_ > 0:
-                qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], jac_deltas)
-                for i in range(2 * N + 1):
-                    r = 0
-                    for u in range(nu_):
-                        c = kinds[u]
-                        compiled_model(c, qX[i], vX[i], pX[i], tab_aux[j, c], r0, Cen, Z[i], r, nrow[u], C, tmp)
-                        r += nrow[u]
-                H = np.empty((m, N))
-                for a in range(m):
-                    for b in range(N):
-                        d = Z[1 + b, a] - Z[1 + N + b, a]
-                        if ang[a]:
-                            d = _wrap(d)
-                        H[a, b] = d / (2.0 * jac_step[b])
-                nu = np.empty(m)
-                for a in range(m):
-                    nu[a] = z[a] - Z[0, a]
+            if avail[j, u]:
+                nr = rows[u]
+                compiled_noise(u, q[0], tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
+                for a in range(nr):
+                    z[m + a] = tab_z[j, u, a]
+                    ang[m + a] = angles[u, a]
+                kinds[nu_], nrow[nu_] = u, nr
+                counts[u] += 1
+                nu_ += 1
+                m += nr
+        if nu_ > 0:
+            qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], jac_deltas)
+            for i in range(2 * N + 1):
+                r = 0
+                for u in range(nu_):
+                    c = kinds[u]
+                    compiled_model(c, qX[i], vX[i], pX[i], tab_aux[j, c], r0, Cen, Z[i], r, nrow[u], C, tmp)
+                    r += nrow[u]
+            H = np.empty((m, N))
+            for a in range(m):
+                for b in range(N):
+                    d = Z[1 + b, a] - Z[1 + N + b, a]
                     if ang[a]:
-                        nu[a] = _wrap(nu[a])
-                PHt = P @ H.T
-                S = H @ PHt
-                for a in range(m):
-                    S[a, a] += Rd[a]
-                Lm = L[:m, :m]
-                if not _cholesky(S, Lm):
-                    return j, 0
-                # K = P H^T S^-1, from S = L L^T
-                Kt = np.linalg.solve(Lm, PHt.T)
-                Kt = np.linalg.solve(Lm.T, Kt)
-                K = Kt.T.copy()
-                dx = (K @ nu).reshape(1, N)
-                qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
-                q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
-                IKH = I15 - K @ H
-                KR = K.copy()
-                for b in range(m):
-                    for a in range(N):
-                        KR[a, b] *= Rd[b]
-                P[:, :] = IKH @ P @ IKH.T + KR @ K.T
-                P[:, :] = 0.5 * (P + P.T)
-                if not _cholesky(P, LP):
-                    return j, 1
-            out_q[j] = q[0]
-            out_v[j] = v[0]
-            out_pos[j] = pos[0]
-            out_bg[j] = bg[0]
-            out_ba[j] = ba[0]
-            for a in range(N):
-                out_sigma[j, a] = math.sqrt(P[a, a])
-        return -1, 0
-
-    return ekf_run
-
-
-#: the compiled EKF loop (see the module docstring for its source stamp)
-ekf_run = _make_ekf_run(_source_stamp(updates, _fast))
+                        d = _wrap(d)
+                    H[a, b] = d / (2.0 * jac_step[b])
+            nu = np.empty(m)
+            for a in range(m):
+                nu[a] = z[a] - Z[0, a]
+                if ang[a]:
+                    nu[a] = _wrap(nu[a])
+            PHt = P @ H.T
+            S = H @ PHt
+            for a in range(m):
+                S[a, a] += Rd[a]
+            Lm = L[:m, :m]
+            if not _cholesky(S, Lm):
+                return j, 0
+            # K = P H^T S^-1, from S = L L^T
+            Kt = np.linalg.solve(Lm, PHt.T)
+            Kt = np.linalg.solve(Lm.T, Kt)
+            K = Kt.T.copy()
+            dx = (K @ nu).reshape(1, N)
+            qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
+            q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
+            IKH = I15 - K @ H
+            KR = K.copy()
+            for b in range(m):
+                for a in range(N):
+                    KR[a, b] *= Rd[b]
+            P[:, :] = IKH @ P @ IKH.T + KR @ K.T
+            P[:, :] = 0.5 * (P + P.T)
+            if not _cholesky(P, LP):
+                return j, 1
+        out_q[j] = q[0]
+        out_v[j] = v[0]
+        out_pos[j] = pos[0]
+        out_bg[j] = bg[0]
+        out_ba[j] = ba[0]
+        for a in range(N):
+            out_sigma[j, a] = math.sqrt(P[a, a])
+    return -1, 0

@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _ekf, _fast, earth
+from . import _ekf, earth
+from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch
 from .aiding import Measurements
 from .strapdown import propagate_batch
 from .units import wrap_pi
@@ -82,12 +83,12 @@ class NavStates:
 def boxplus(x: NavStates, d) -> NavStates:
     """``x [+] d`` for a single state ``x`` (batch of 1) and error vectors ``d`` (m, 15)."""
     d = np.ascontiguousarray(np.atleast_2d(d), dtype=float)
-    return NavStates(*_fast.boxplus_kernel(x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0], d))
+    return NavStates(*boxplus_kernel(x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0], d))
 
 
 def boxminus(X: NavStates, x0: NavStates):
     """``X_i [-] x0`` (m, 15) for states ``X`` and a single state ``x0``."""
-    return _fast.boxminus_kernel(X.q, X.v, X.pos, X.bg, X.ba, x0.q[0], x0.v[0], x0.pos[0], x0.bg[0], x0.ba[0])
+    return boxminus_kernel(X.q, X.v, X.pos, X.bg, X.ba, x0.q[0], x0.v[0], x0.pos[0], x0.bg[0], x0.ba[0])
 
 
 # --------------------------------------------------------------------------
@@ -318,7 +319,7 @@ class EKF:
         # force (and the biases) about 5 deg off, i.e. ~0.5 m/s^2 of false horizontal force
         q_end = x.q[0]
         q_mid = q_start + (q_end if q_start @ q_end >= 0 else -q_end) if self.coupling == "mid" else q_start
-        C = _fast.dcm_batch((q_mid / np.linalg.norm(q_mid))[None, :])[0]
+        C = dcm_batch((q_mid / np.linalg.norm(q_mid))[None, :])[0]
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
         Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T

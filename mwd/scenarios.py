@@ -43,7 +43,7 @@ from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magn
 from . import sensors, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
-from .units import DEG, G0
+from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "plan", "schedule", "sensors", "environment", "aiding", "initial",
         "filter")
@@ -383,7 +383,7 @@ def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
                for j in stands]
     ends = np.array([b for _, b in windows])
     i_t, a_t, t_t = attitude.inc_azi_tf_from_C_bn(ref.C_bn(ends))
-    wrap = lambda x: np.angle(np.exp(1j * x)) / DEG  # noqa: E731
+    wrap = lambda x: wrap_pi(x) / DEG  # noqa: E731
     rows = {}
     for term in terms:
         e = []

@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from . import _fast
+from ._kernels.sensors import triad_compose
 from .allan import GM_ADEV_PEAK
 from .config import Node, read_yaml
 from .imu import IMUData
@@ -372,7 +372,7 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
     """One triad's errors on mean rates ``u`` (n, 3), in the order of TERMS; returns the increments.
 
     The random draws are made here, each term from its own stream; the
-    per-sample arithmetic runs in one compiled pass (:func:`mwd._fast.triad_compose`).
+    per-sample arithmetic runs in one compiled pass (:func:`mwd._kernels.sensors.triad_compose`).
     """
     zero3 = np.zeros(3)
     s = a = zero3
@@ -436,7 +436,7 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
         noise = rng_of("noise").normal(0.0, 1.0, (n, 3))
     rng_limit = p.range if (on("saturation") and p.range) else math.inf
     empty = np.zeros((0, 3))
-    incr = _fast.triad_compose(np.ascontiguousarray(u), np.ascontiguousarray(f_felt), T, Tdot, V, s, a, M, b0,
+    incr = triad_compose(np.ascontiguousarray(u), np.ascontiguousarray(f_felt), T, Tdot, V, s, a, M, b0,
                                temp, t_signs, g_sens, vib_bias, v_signs,
                                empty if extra is None else extra, empty if noise is None else noise,
                                noise_scale, vib_noise, rng_limit, dt)

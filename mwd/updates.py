@@ -66,9 +66,13 @@ from typing import Callable
 import numpy as np
 from numba import njit
 
-from . import _fast, earth
-from ._fast import _ratio_factor, dcm, local_nev
-from ._fast import tool_angles as _inc_azi_tf
+from . import earth
+from ._kernels.attitude import dcm
+from ._kernels.earth import local_nev
+from ._kernels.filters import dcm_batch, local_nev_batch, tool_angles_batch
+from ._kernels.filters import tool_angles as _inc_azi_tf
+from ._kernels.survey import ratio_factor as _ratio_factor
+from ._kernels.units import wrap_2pi as _wrap_2pi
 from .aiding import Measurements, mcm_position_sigma
 from .kinematics import DRILLING
 from .survey import direction_nev, dogleg, ratio_factor
@@ -82,7 +86,6 @@ N_AUX = 8
 #: kind codes: index in :data:`KINDS`, the stacking order
 VELOCITY, CUPT, ZUPT, STATION, HEADING = 0, 1, 2, 3, 4
 
-_wrap_2pi = njit(cache=True, inline="always")(wrap_2pi)
 
 
 # --------------------------------------------------------------------------
@@ -108,7 +111,7 @@ def origin_frame(origin):
 
 def h_velocity_body(X):
     """Body-frame velocity ``C_nb v_n`` (m, 3), eqs. 5.7-5.8."""
-    return np.einsum("nji,nj->ni", _fast.dcm_batch(X.q), X.v)
+    return np.einsum("nji,nj->ni", dcm_batch(X.q), X.v)
 
 
 def h_speed(X):
@@ -124,12 +127,12 @@ def h_velocity_nav(X):
 def h_position(X, origin):
     """North, East, TVD about the surface location (m, 3): :func:`mwd.earth.local_from_geodetic`, compiled."""
     r0, Cen = origin_frame(origin)
-    return _fast.local_nev_batch(np.ascontiguousarray(X.pos), r0, Cen)
+    return local_nev_batch(np.ascontiguousarray(X.pos), r0, Cen)
 
 
 def h_heading(X, bearing):
     """Azimuth of the tool axis, or (``bearing``) the bearing of body z from true north (m, 1), eq. 5.9."""
-    inc, azi, tf = _fast.tool_angles_batch(X.q)
+    inc, azi, tf = tool_angles_batch(X.q)
     return (wrap_2pi(azi + tf) if bearing else azi)[:, None]
 
 
@@ -138,7 +141,7 @@ def h_cupt(X, inc1, azi1, d_md, p_s, origin):
     ``inc1`` and azimuth ``azi1`` (rad), ``d_md`` (m) behind, with each state's own inclination and
     azimuth (§5.2.5, method 2): the constraint ``pos(x) - MCM(x) = 0``."""
     t1 = direction_nev(inc1, azi1)
-    inc, azi, _ = _fast.tool_angles_batch(X.q)
+    inc, azi, _ = tool_angles_batch(X.q)
     b = dogleg(inc1, azi1, inc, azi)
     mcm = p_s + 0.5 * d_md * ratio_factor(b)[:, None] * (t1 + direction_nev(inc, azi))
     return h_position(X, origin) - mcm
@@ -241,7 +244,7 @@ def _cupt_model(X, aux, origin, rows):
 def _cupt_noise(x, r, aux):
     # the MCM's standard deviation (§5.2.5) at the estimate's own inclination and azimuth
     inc1, azi1 = aux[0], aux[1]
-    inc, azi, _ = _fast.tool_angles_batch(x.q)
+    inc, azi, _ = tool_angles_batch(x.q)
     inc2, azi2 = float(inc[0]), float(azi[0])
     beta = np.asarray(dogleg(inc1, azi1, inc2, azi2))
     sig = mcm_position_sigma(inc1, azi1, inc2, azi2, beta, aux[6], aux[7])
