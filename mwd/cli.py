@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import magnetics, survey
+from . import magnetics, paths, survey
 from .earth import SurfaceLocation
 from .units import DEG
 
@@ -119,7 +119,7 @@ def _cmd_magnetic(args):
 def _cmd_plan(args):
     from . import planning
 
-    well = planning.load_plan(args.file)
+    well = planning.load_plan(paths.resolve(args.file))
     if args.step is not None and (not np.isfinite(args.step) or args.step <= 0):
         raise ValueError(f"--step: {args.step!r} must be a positive length")
     return well.listing(args.step).to_csv(index=False, float_format="%.4f", lineterminator="\n")
@@ -155,7 +155,7 @@ def _cmd_trajectory(args):
     from . import imu, kinematics, planning
     from .units import LENGTH_UNIT
 
-    well = planning.load_plan(args.file)
+    well = planning.load_plan(paths.resolve(args.file))
     if well.surface is None:
         raise ValueError(f"{args.file}: a trajectory needs the surface location (surface_lat, surface_lon, "
                          "surface_elevation)")

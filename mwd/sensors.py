@@ -57,6 +57,7 @@ from scipy import signal
 from . import _fast
 from .imu import IMUData
 from .kinematics import DRILLING, Reference
+from .paths import DATA_DIR
 from .units import DEG, G0, HOUR
 
 #: names of the error terms, in the order they are applied; each has its own random stream
@@ -279,7 +280,7 @@ class Environment:
 # presets
 # --------------------------------------------------------------------------
 
-PRESET_DIR = Path(__file__).resolve().parent.parent / "data" / "presets"
+PRESET_DIR = DATA_DIR / "presets"
 
 
 def _triad_from_dict(d, where):

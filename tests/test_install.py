@@ -1,0 +1,143 @@
+"""The package installs anywhere: its wheel works outside the checkout.
+
+``test_wheel_outside_checkout`` costs about 30-40 s on two cores (marked ``slow``): it
+builds the wheel, installs it into a fresh virtual environment and runs commands
+from a folder with no project files. The environment borrows the third-party
+packages of the running interpreter (a ``.pth`` file), so nothing is downloaded;
+that the wheel declares them is checked by ``test_every_import_is_declared``.
+"""
+
+import ast
+import json
+import os
+import re
+import shutil
+import site
+import subprocess
+import sys
+import sysconfig
+import tomllib
+from importlib.metadata import packages_distributions
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+
+SHORT_PLAN = """\
+name: short build-hold
+type: build-hold
+units: m
+surface_lat: 51.2123
+surface_lon: -114.0248
+surface_elevation: 1119.0
+kop_tvd: 30.0
+build_rate: 15.0
+target_tvd: 150.0
+target_north: 60.0
+target_east: 40.0
+"""
+
+SHORT_SCENARIO = """\
+name: short
+date: "2018-01-01"
+seed: 3
+plan: short_plan.yaml
+schedule: {speed_mps: 0.5, stop_s: 60, rate_hz: 50, initial_s: 120}
+sensors: {preset: stim300}
+initial: {alignment_s: 60}
+"""
+
+PROBE = """\
+import json, mwd
+from mwd import scenarios, sensors
+m = sensors.load_preset("stim300")
+s = scenarios.load_scenario("case1")
+print(json.dumps({"mwd": mwd.__file__, "data": str(mwd.paths.DATA_DIR), "preset": m.name,
+                  "case1_plan": s.plan.name, "case1_model": s.model.name}))
+"""
+
+
+def _name(req):
+    return re.split(r"[\s<>=!~;\[]", req, maxsplit=1)[0].lower().replace("_", "-")
+
+
+def _third_party_imports():
+    """Top-level names of every module imported by mwd/ that is neither stdlib nor mwd."""
+    names = set()
+    for f in (ROOT / "mwd").glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return {n for n in names if n not in sys.stdlib_module_names and n != "mwd"}
+
+
+def test_every_import_is_declared():
+    declared = {_name(r) for r in PYPROJECT["project"]["dependencies"]}
+    dists = packages_distributions()
+    imports = _third_party_imports()
+    assert {"numpy", "numba", "filterpy", "allantools", "tqdm", "yaml"} <= imports  # the scan sees the package
+    missing = {m: dists.get(m) for m in imports if not {_name(d) for d in dists.get(m, [m])} & declared}
+    assert not missing, f"pyproject.toml [project] dependencies lack the distributions of {missing}"
+
+
+def test_requirements_cover_the_package_and_its_extras():
+    """requirements.txt, the book's environment, holds everything pyproject.toml asks for."""
+    lines = (ROOT / "requirements.txt").read_text(encoding="utf-8").splitlines()
+    pinned = {_name(x) for x in lines if x.strip() and not x.lstrip().startswith("#")}
+    wanted = PYPROJECT["project"]["dependencies"] + sum(PYPROJECT["project"]["optional-dependencies"].values(), [])
+    assert {_name(r) for r in wanted} - pinned == set()
+
+
+def _run(cmd, cwd, env=None, timeout=300):
+    r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, f"{' '.join(map(str, cmd))}: status {r.returncode}\n{r.stdout}\n{r.stderr}"
+    return r.stdout
+
+
+@pytest.mark.slow
+def test_wheel_outside_checkout(tmp_path):
+    # build from a copy so that the checkout gets no build/ or egg-info folders
+    src = tmp_path / "src"
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    shutil.copytree(ROOT / "mwd", src / "mwd", ignore=ignore)
+    shutil.copytree(ROOT / "data", src / "data", ignore=ignore)
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, src / name)
+    _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "-w",
+          str(tmp_path / "dist"), str(src)], cwd=tmp_path)
+    (wheel,) = (tmp_path / "dist").glob("mwd-*.whl")
+
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], cwd=tmp_path)
+    py = venv / "bin" / "python"
+    purelib = Path(_run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], cwd=tmp_path).strip())
+    borrowed = dict.fromkeys([*site.getsitepackages(), sysconfig.get_paths()["purelib"]])
+    (purelib / "borrowed_dependencies.pth").write_text("\n".join(borrowed) + "\n", encoding="utf-8")
+    _run([py, "-m", "pip", "install", "--quiet", "--no-index", "--no-deps", str(wheel)], cwd=tmp_path)
+
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env["MPLBACKEND"] = "Agg"
+
+    found = json.loads(_run([py, "-c", PROBE], cwd=work, env=env))
+    assert Path(found["mwd"]).is_relative_to(purelib), found
+    assert Path(found["data"]) == purelib / "mwd" / "data"
+    assert found["preset"] and found["case1_plan"] and found["case1_model"], found
+    for rel in ("presets/stim300.yaml", "scenarios/case1.yaml", "thesis_table_5_4.yaml"):
+        assert (purelib / "mwd" / "data" / rel).read_bytes() == (ROOT / "data" / rel).read_bytes(), rel
+
+    # the same answers as the checkout, byte for byte
+    here = {**env, "PYTHONPATH": str(ROOT)}
+    listing = _run([py, "-m", "mwd", "plan", "thesis_table_5_4"], cwd=work, env=env)
+    assert listing == _run([sys.executable, "-m", "mwd", "plan", str(ROOT / "data" / "thesis_table_5_4.yaml")],
+                           cwd=work, env=here)
+    (work / "short_plan.yaml").write_text(SHORT_PLAN, encoding="utf-8")
+    (work / "short.yaml").write_text(SHORT_SCENARIO, encoding="utf-8")
+    table = _run([py, "-m", "mwd", "simulate", "short.yaml"], cwd=work, env=env)
+    assert "short (UKF)" in table
+    assert table == _run([sys.executable, "-m", "mwd", "simulate", "short.yaml"], cwd=work, env=here)
