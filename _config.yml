@@ -42,7 +42,26 @@ launch_buttons:
   binderhub_url: ""
 
 sphinx:
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
   config:
+    autodoc_member_order: bysource
+    autodoc_typehints: none
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    # parameter and return types stay text (numpydoc type phrases such as "(n, 3) array" are no targets)
+    napoleon_use_param: false
+    napoleon_use_rtype: false
+    # -n checks every cross-reference; what is ignored here cannot be one: the type phrases of numpydoc
+    # attribute lists (shapes, units, prose, literal choices; the package's classes are CapWords) and
+    # classes of outside packages (no intersphinx inventories: the build runs offline)
+    nitpick_ignore_regex:
+      - [py:class, '.*[\s"''{}()/,].*']
+      - [py:class, '[a-z_][a-z0-9_]*|\d+']
+      - [py:class, 'North|East|TVD|Hz']
+      - [py:class, '(numpy|pandas|datetime|filterpy)\..+|DataFrame']
+      - [py:mod, 'ppigrf']
     bibtex_reference_style: author_year
     nb_execution_raise_on_error: true
     nb_merge_streams: true

@@ -16,4 +16,5 @@ parts:
       - file: book/ch06_conclusions
   - caption: Back matter
     chapters:
+      - file: book/api
       - file: book/bibliography

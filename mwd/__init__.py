@@ -15,6 +15,7 @@ files, command line, tables and plots), and then in names that say so:
 
 Frames
 ------
+=====  ====================================================================
 ``n``  navigation frame: local level East-North-Up (ENU), as in the thesis'
        strapdown chapters (Noureldin et al. 2013).
 ``w``  well frame: North, East, True Vertical Depth (down), as drillers use
@@ -26,6 +27,7 @@ Frames
        toolface zero ``z`` points to the high side and ``x`` to the right
        side of the hole.
 ``e``  Earth-centred Earth-fixed (WGS 84); ``i`` inertial.
+=====  ====================================================================
 
 Attitude
 --------

@@ -40,7 +40,7 @@ from . import magnetics
 from .kinematics import DRILLING, Reference
 from .units import DEG
 
-#: update names, as they appear in :attr:`Measurements.kinds`
+#: names of the filter updates
 UPDATE_KINDS = ("velocity", "cupt", "zupt", "heading", "station")
 
 

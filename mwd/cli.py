@@ -2,6 +2,7 @@
 
 Commands
 --------
+=============  ============================================================
 survey         positions of a survey listing by one of six methods
 sensor-survey  inclination, azimuth and toolface from accelerometer and
                magnetometer readings (thesis eqs. 1.1-1.3)
@@ -10,6 +11,7 @@ plan           the survey listing of a YAML well plan (Types 1-3, segments)
 simulate       run a scenario (thesis Cases 1-5) with the UKF or the EKF
 trajectory     reference trajectory and error-free IMU of a plan drilled
                by a schedule, written as CSV files
+=============  ============================================================
 
 Every command computes its whole answer before printing it. Bad input gives
 one line on stderr naming what was wrong (file, row, column) and exit

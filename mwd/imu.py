@@ -70,6 +70,7 @@ class IMUData:
         return self.dv / self.dt
 
     def to_frame(self) -> pd.DataFrame:
+        """The samples as a DataFrame with the columns :data:`IMU_COLUMNS` (SI units)."""
         return pd.DataFrame(np.column_stack([self.t, self.dtheta, self.dv]), columns=list(IMU_COLUMNS))
 
 

@@ -17,7 +17,7 @@ def _data_dir() -> Path:
     return installed if installed.is_dir() else _PACKAGE.parent / "data"
 
 
-#: the data folder: ``mwd/data`` in an installed wheel, the project's ``data/`` in a checkout
+#: the data folder, ``mwd/data`` in an installed wheel and the project's ``data/`` in a checkout
 DATA_DIR = _data_dir()
 
 

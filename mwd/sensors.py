@@ -10,33 +10,35 @@ studied alone and switching one term never changes the draws of another.
 The terms, applied to the mean rates ``omega`` (rad/s) and ``f`` (m/s^2) of
 each sample interval:
 
-``vibration``       real, zero-mean, band-limited specific force on the
-                    accelerometers (drilling and stationary levels); on the
-                    gyros the vibration-induced bias ``c_V V`` (eq. 4.9) and
-                    the noise amplification ``(1 + n_V V)`` (eq. 4.10)
-``shock``           pulses of given amplitude, axis and length (Case 5),
-                    felt by the accelerometers, seen by the gyros through
-                    the g-sensitivity, and a decaying bias transient after
-                    each pulse
-``scale_factor``    ``(1 + s + a sign(u)) u`` per axis: scale factor ``s`` and
-                    asymmetry ``a``
-``misalignment``    non-orthogonality of the triad: small off-diagonal terms
-``bias``            turn-on bias, a random constant per run
-``bias_instability`` first-order Gauss-Markov bias (in-run)
-``random_walk``     rate random walk (gyro) / acceleration random walk (accel)
-``noise``           angle and velocity random walk (white noise), per-sample
-                    standard deviation ``N / sqrt(dt)``
-``g_sensitivity``   gyro bias ``c_G f`` from the specific force along the axis
-                    (eq. 4.8)
-``temperature``     biases ``a dT + b dT^2 + c dT/dt`` with ``dT`` the
-                    temperature above the calibration temperature (eqs.
-                    4.6-4.7, design.md section 4) along the temperature
-                    profile of eq. 4.1
-``saturation``      the measurement range
-``quantization``    output increments quantized to a least significant bit,
-                    the remainder carried to the next sample
-``mag``             magnetometer bias, scale factor, noise and the axial
-                    drill-string interference
+====================  ==========================================================
+``vibration``         real, zero-mean, band-limited specific force on the
+                      accelerometers (drilling and stationary levels); on the
+                      gyros the vibration-induced bias ``c_V V`` (eq. 4.9) and
+                      the noise amplification ``(1 + n_V V)`` (eq. 4.10)
+``shock``             pulses of given amplitude, axis and length (Case 5),
+                      felt by the accelerometers, seen by the gyros through
+                      the g-sensitivity, and a decaying bias transient after
+                      each pulse
+``scale_factor``      ``(1 + s + a sign(u)) u`` per axis: scale factor ``s`` and
+                      asymmetry ``a``
+``misalignment``      non-orthogonality of the triad: small off-diagonal terms
+``bias``              turn-on bias, a random constant per run
+``bias_instability``  first-order Gauss-Markov bias (in-run)
+``random_walk``       rate random walk (gyro) / acceleration random walk (accel)
+``noise``             angle and velocity random walk (white noise), per-sample
+                      standard deviation ``N / sqrt(dt)``
+``g_sensitivity``     gyro bias ``c_G f`` from the specific force along the axis
+                      (eq. 4.8)
+``temperature``       biases ``a dT + b dT^2 + c dT/dt`` with ``dT`` the
+                      temperature above the calibration temperature (eqs.
+                      4.6-4.7, design.md section 4) along the temperature
+                      profile of eq. 4.1
+``saturation``        the measurement range
+``quantization``      output increments quantized to a least significant bit,
+                      the remainder carried to the next sample
+``mag``               magnetometer bias, scale factor, noise and the axial
+                      drill-string interference
+====================  ==========================================================
 
 Units: SI inside (rad/s, m/s^2, nT, degC, s). Presets are YAML files in
 ``data/presets`` written in datasheet units (deg/h, deg/sqrt(h), mg,
@@ -67,6 +69,7 @@ TERMS = ("vibration", "shock", "scale_factor", "misalignment", "bias", "bias_ins
 #: peak of the Allan deviation of a first-order Gauss-Markov process of unit
 #: standard deviation, reached at an averaging time of 1.8927 correlation times
 GM_ADEV_PEAK = 0.6173642830660973
+#: the averaging time of that peak, in correlation times
 GM_ADEV_PEAK_TAU = 1.8926704430299823
 
 

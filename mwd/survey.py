@@ -4,14 +4,16 @@ A survey listing is measured depth (MD), inclination and azimuth at stations.
 This module turns it into North, East and TVD by the methods compared in
 thesis Table 3-1 (after Bourgoyne et al. 1991, ch. 8):
 
-``tangential``            the lower station's direction over the whole course
-``balanced-tangential``   half the course along each station's direction
-``average-angle``         the course along the mean inclination and azimuth
-``radius-of-curvature``   constant build and turn rates (a helix-like curve)
-``mercury``               balanced tangential over the course less the survey
-                          tool's length, tangential over the tool length
-``mcm``                   minimum curvature: a circular arc (thesis eqs.
-                          3.1, 3.3-3.5; Sawaryn and Thorogood 2005)
+=======================  ===================================================
+``tangential``           the lower station's direction over the whole course
+``balanced-tangential``  half the course along each station's direction
+``average-angle``        the course along the mean inclination and azimuth
+``radius-of-curvature``  constant build and turn rates (a helix-like curve)
+``mercury``              balanced tangential over the course less the survey
+                         tool's length, tangential over the tool length
+``mcm``                  minimum curvature: a circular arc (thesis eqs.
+                         3.1, 3.3-3.5; Sawaryn and Thorogood 2005)
+=======================  ===================================================
 
 and positions and directions anywhere between stations by following the
 minimum-curvature arc (thesis eqs. 3.12-3.13). Angles are radians and
