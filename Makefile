@@ -6,19 +6,24 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(abspath $(VENV))/bin
 STAMP  := $(VENV)/.installed
+JOBS   ?= 2
+# warnings are errors (-W), every cross-reference must resolve (-n); each notebook is executed once,
+# and the executed copies land in _build/jupyter_execute for tests/test_notebooks.py
 JB     := $(BIN)/jupyter-book build . --all -W -n --keep-going
 
 # notebooks and jupyter find the venv's python and kernel first
 export PATH := $(BIN):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: setup book test unit nbval strict-book benchmarks clean
+.PHONY: setup book test unit notebooks benchmarks clean
 
+# the package is installed with its dependencies checked (no --no-deps): a dependency that
+# pyproject.toml declares and requirements.txt lacks is installed, not hidden
 $(STAMP): requirements.txt pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements.txt
-	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e '.[test,book]'
 	@touch $@
 
 setup: $(STAMP)
@@ -26,16 +31,15 @@ setup: $(STAMP)
 book: setup
 	$(JB)
 
+# unit tests on $(JOBS) workers; tests/test_install.py's wheel test (marked slow) is among them
 unit: setup
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest -n $(JOBS) tests
 
-nbval: setup
-	$(BIN)/python -m pytest --nbval-lax -p no:cacheprovider book
+# the book build's executed notebooks: every cell ran, in order, without errors
+notebooks: book
+	MWD_EXECUTED_NOTEBOOKS=_build/jupyter_execute $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
 
-strict-book: setup
-	$(JB)
-
-test: unit nbval strict-book
+test: unit notebooks
 
 benchmarks: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
