@@ -33,7 +33,7 @@ book: setup
 
 # unit tests on $(JOBS) workers; tests/test_install.py's wheel test (marked slow) is among them
 unit: setup
-	$(BIN)/python -m pytest -n $(JOBS) tests
+	$(BIN)/python -m pytest -n $(JOBS) --durations=5 tests
 
 # the book build's executed notebooks: every cell ran, in order, without errors
 notebooks: book
