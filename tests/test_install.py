@@ -92,6 +92,17 @@ def test_requirements_cover_the_package_and_its_extras():
     assert {_name(r) for r in wanted} - pinned == set()
 
 
+def test_every_data_folder_ships():
+    """Each folder under data/ is a package of the wheel (setuptools ships no data of an unlisted folder)."""
+    folders = {"mwd.data"} | {"mwd.data." + ".".join(p.relative_to(ROOT / "data").parts)
+                              for p in (ROOT / "data").rglob("*") if p.is_dir() and p.name != "__pycache__"}
+    listed = {p for p in PYPROJECT["tool"]["setuptools"]["packages"] if p.startswith("mwd.data")}
+    assert folders == listed, f"pyproject.toml [tool.setuptools] packages: list {sorted(folders - listed)}"
+    kinds = {p.suffix for p in (ROOT / "data").rglob("*.*")}
+    globs = {g.removeprefix("*") for g in PYPROJECT["tool"]["setuptools"]["package-data"]["*"]}
+    assert kinds <= globs, f"pyproject.toml package-data: files of kinds {sorted(kinds - globs)} would not ship"
+
+
 def _run(cmd, cwd, env=None, timeout=300):
     r = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert r.returncode == 0, f"{' '.join(map(str, cmd))}: status {r.returncode}\n{r.stdout}\n{r.stderr}"
