@@ -1,6 +1,7 @@
 """The package installs anywhere: its wheel works outside the checkout.
 
-``test_wheel_outside_checkout`` costs about 30-40 s on two cores (marked ``slow``): it
+``test_wheel_outside_checkout`` costs about a minute on two cores (56 s at load 4, 89 s at
+load 8; marked ``slow``, ``-m "not slow"`` skips it), most of it numba compiling the kernels anew: it
 builds the wheel, installs it into a fresh virtual environment and runs commands
 from a folder with no project files. The environment borrows the third-party
 packages of the running interpreter (a ``.pth`` file), so nothing is downloaded;
