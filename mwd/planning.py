@@ -208,7 +208,10 @@ class PlannedWell:
         return float(self.survey.md[-1])
 
     def at(self, md):
-        """Inclination, azimuth (rad), position ``(m, 3)`` (N, E, TVD) and DLS at ``md``; see :meth:`mwd.survey.Survey.at`."""
+        """Inclination, azimuth (rad), position ``(m, 3)`` (N, E, TVD) and DLS at ``md``.
+
+        See :meth:`mwd.survey.Survey.at`.
+        """
         return self.survey.at(md)
 
     def _dls_above(self, md):

@@ -70,7 +70,8 @@ def test_notebook_has_no_outputs(nb):
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_has_overview_and_summary(nb):
     text = "\n".join(_source(c) for c in _cells(nb, "markdown"))
-    assert "## Overview" in text and "## Summary" in text, f"{nb.name}: every chapter opens with an overview and ends with a summary"
+    assert "## Overview" in text and "## Summary" in text, \
+        f"{nb.name}: every chapter opens with an overview and ends with a summary"
 
 
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
