@@ -2,6 +2,7 @@
 
 Commands
 --------
+=============  ============================================================
 survey         positions of a survey listing by one of six methods
 sensor-survey  inclination, azimuth and toolface from accelerometer and
                magnetometer readings (thesis eqs. 1.1-1.3)
@@ -10,6 +11,7 @@ plan           the survey listing of a YAML well plan (Types 1-3, segments)
 simulate       run a scenario (thesis Cases 1-5) with the UKF or the EKF
 trajectory     reference trajectory and error-free IMU of a plan drilled
                by a schedule, written as CSV files
+=============  ============================================================
 
 Every command computes its whole answer before printing it. Bad input gives
 one line on stderr naming what was wrong (file, row, column) and exit
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import files, imu, kinematics, magnetics, metrics, planning, plots, scenarios, survey
+from . import files, imu, kinematics, magnetics, metrics, paths, plan_file, plots, scenarios, survey
 from .earth import SurfaceLocation
 from .filters import STATE_NAMES
 from .units import DEG, LENGTH_UNIT
@@ -141,7 +143,7 @@ def _cmd_magnetic(args):
 
 
 def _cmd_plan(args):
-    well = planning.load_plan(args.file)
+    well = plan_file.load_plan(paths.resolve(args.file))
     if args.step is not None:
         survey.check_listing_step(0.0, well.td, args.step, "--step")
     return well.listing(args.step).to_csv(index=False, float_format="%.4f", lineterminator="\n")
@@ -179,7 +181,7 @@ def _schedule_from_options(args, md_start, md_end):
 
 
 def _cmd_trajectory(args):
-    well = planning.load_plan(args.file)
+    well = plan_file.load_plan(paths.resolve(args.file))
     if well.surface is None:
         raise ValueError(f"{args.file}: a trajectory needs the surface location (surface_lat, surface_lon, "
                          "surface_elevation)")
