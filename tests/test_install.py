@@ -67,7 +67,7 @@ def _name(req):
 def _third_party_imports():
     """Top-level names of every module imported by mwd/ that is neither stdlib nor mwd."""
     names = set()
-    for f in (ROOT / "mwd").glob("*.py"):
+    for f in (ROOT / "mwd").rglob("*.py"):
         for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Import):
                 names.update(a.name.split(".")[0] for a in node.names)
@@ -80,7 +80,7 @@ def test_every_import_is_declared():
     declared = {_name(r) for r in PYPROJECT["project"]["dependencies"]}
     dists = packages_distributions()
     imports = _third_party_imports()
-    assert {"numpy", "numba", "filterpy", "allantools", "tqdm", "yaml"} <= imports  # the scan sees the package
+    assert {"numpy", "numba", "allantools", "tqdm", "yaml"} <= imports  # the scan sees the package
     missing = {m: dists.get(m) for m in imports if not {_name(d) for d in dists.get(m, [m])} & declared}
     assert not missing, f"pyproject.toml [project] dependencies lack the distributions of {missing}"
 
@@ -102,6 +102,13 @@ def test_every_data_folder_ships():
     kinds = {p.suffix for p in (ROOT / "data").rglob("*.*")}
     globs = {g.removeprefix("*") for g in PYPROJECT["tool"]["setuptools"]["package-data"]["*"]}
     assert kinds <= globs, f"pyproject.toml package-data: files of kinds {sorted(kinds - globs)} would not ship"
+
+
+def test_every_code_package_ships():
+    """Each folder of mwd/ with an __init__.py (mwd._kernels, ...) is a package of the wheel."""
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "mwd").rglob("__init__.py")}
+    listed = {p for p in PYPROJECT["tool"]["setuptools"]["packages"] if not p.startswith("mwd.data")}
+    assert found == listed, f"pyproject.toml [tool.setuptools] packages: {sorted(found ^ listed)}"
 
 
 def _run(cmd, cwd, env=None, timeout=300):
