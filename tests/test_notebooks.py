@@ -11,6 +11,7 @@ Without the variable the execution checks are skipped.
 import ast
 import json
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -59,6 +60,14 @@ def test_toc_and_book_folder_agree():
                  and ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts}
     missing = sorted(str(p.relative_to(ROOT)) for p in documents - set(resolved.values()))
     assert not missing, f"book/ files that _toc.yml does not list (only_build_toc_files leaves them out): {missing}"
+
+
+def test_api_page_documents_every_public_module():
+    """book/api.rst has an automodule for each public module of mwd (private ones start with _)."""
+    public = {f"mwd.{p.stem}" for p in (ROOT / "mwd").glob("*.py") if not p.stem.startswith("_")}
+    text = (BOOK / "api.rst").read_text(encoding="utf-8")
+    documented = set(re.findall(r"^\.\. automodule:: (mwd\.\w+)$", text, flags=re.M))
+    assert public == documented, f"book/api.rst: missing {sorted(public - documented)}, stale {sorted(documented - public)}"
 
 
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
