@@ -1,4 +1,4 @@
-"""Navigation errors against the reference and the RMS tables of the thesis (Tables 5-7, 5-8).
+"""Navigation errors against the reference, their RMS, and the thesis' RMS tables (Tables 5-7, 5-8).
 
 Errors are estimate minus truth at the filter epochs: position North, East
 (the thesis' "Lat" and "Lon" columns, in metres) and height; velocity North,
@@ -13,28 +13,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from . import attitude, earth
+from . import attitude, earth, reference
+from .kinematics import DRILLING
 from .units import DEG
 
 #: RMS table columns, as ``rms.csv`` names them (Table 5-7 layout)
 RMS_COLUMNS = ("lat_m", "lon_m", "height_m", "vn_mps", "ve_mps", "vd_mps", "inclination_deg", "toolface_deg",
                "azimuth_deg")
-#: the thesis' Table 5-7 (UKF) and Table 5-8 (EKF) values, Cases 1-5
-THESIS_UKF = {
-    "Case 1": (0.068, 0.061, 0.093, 0.011, 0.012, 0.014, 0.023, 0.083, 0.25),
-    "Case 2": (1.68, 2.60, 1.35, 0.08, 0.11, 0.06, 0.37, 0.78, 1.42),
-    "Case 3": (0.052, 0.068, 0.12, 0.014, 0.016, 0.017, 0.11, 0.11, 0.22),
-    "Case 4": (1.92, 2.47, 2.54, 0.11, 0.14, 0.14, 0.57, 1.65, 1.71),
-    "Case 5": (0.054, 0.064, 0.095, 0.020, 0.021, 0.011, 0.57, 2.07, 2.18),
-}
-THESIS_EKF = {
-    "Case 1": (0.066, 0.064, 0.095, 0.012, 0.012, 0.013, 0.024, 0.078, 0.27),
-    "Case 2": (1.93, 2.58, 1.53, 0.09, 0.11, 0.07, 0.35, 0.79, 1.52),
-    "Case 3": (0.051, 0.072, 0.14, 0.014, 0.021, 0.018, 0.12, 0.12, 0.21),
-    "Case 4": (1.87, 2.43, 2.84, 0.10, 0.14, 0.16, 0.67, 1.55, 1.78),
-    "Case 5": (0.055, 0.069, 0.094, 0.021, 0.023, 0.014, 0.87, 2.32, 2.65),
-}
-
 
 def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
     """Errors of the estimates at their epochs, columns as :data:`RMS_COLUMNS` plus ``t_s``.
@@ -72,10 +57,25 @@ def rms(errors: pd.DataFrame, t0=None, t1=None) -> pd.Series:
 
 
 def thesis_table(name="ukf") -> pd.DataFrame:
-    """The thesis' Table 5-7 (``"ukf"``) or 5-8 (``"ekf"``) as a DataFrame."""
-    src = THESIS_UKF if name == "ukf" else THESIS_EKF
-    return pd.DataFrame({k: [np.nan if v is None else v for v in vals] for k, vals in src.items()},
-                        index=list(RMS_COLUMNS)).T
+    """The thesis' Table 5-7 (``"ukf"``) or 5-8 (``"ekf"``): RMS errors of Cases 1-5.
+
+    Parameters
+    ----------
+    name : {"ukf", "ekf"}
+        The filter.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``"Case 1"`` ... ``"Case 5"``, columns :data:`RMS_COLUMNS`
+        (m, m/s, deg), read by :func:`mwd.reference.thesis_table`.
+    """
+    tables = {"ukf": "5-7", "ekf": "5-8"}
+    if name not in tables:
+        raise ValueError(f"thesis_table: name: {name!r} is not 'ukf' or 'ekf'")
+    table = reference.thesis_table(tables[name])
+    table.index.name = None
+    return table[list(RMS_COLUMNS)]
 
 
 def outage_growth(errors: pd.DataFrame, outages, recover_s=120.0, measurements=None) -> pd.DataFrame:
@@ -100,7 +100,7 @@ def outage_growth(errors: pd.DataFrame, outages, recover_s=120.0, measurements=N
         if measurements is not None:
             mt = measurements.t
             w = (mt >= a) & (mt < b)
-            row["drilling (%)"] = 100.0 * float(np.mean(measurements.mode[w] == 1)) if w.any() else 0.0
+            row["drilling (%)"] = 100.0 * float(np.mean(measurements.mode[w] == DRILLING)) if w.any() else 0.0
         row.update({"at start (m)": horiz[max(i0 - 1, 0)], "largest inside (m)": horiz[inside].max(),
                     f"{recover_s:.0f} s after (m)": horiz[i1]})
         rows.append(row)

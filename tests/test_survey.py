@@ -16,19 +16,13 @@ import wellpathpy
 from hypothesis import given, settings, strategies as st
 from welleng.utils import MinCurve
 
-from mwd import survey
+from mwd import reference, survey
 from mwd.survey import Survey, SurveyError
 from mwd.units import DEG
 
-# Thesis Table 3-1 (Bourgoyne et al. 1991): method -> (TVD ft, North ft)
-TABLE_3_1 = {
-    "tangential": (1628.61, 998.02),
-    "balanced-tangential": (1653.61, 954.72),
-    "mercury": (1653.62, 954.89),
-    "average-angle": (1654.18, 955.04),
-    "radius-of-curvature": (1653.99, 954.93),
-    "mcm": (1653.99, 954.93),
-}
+# Thesis Table 3-1 (Bourgoyne et al. 1991): method -> (TVD ft, North ft), from data/reference/
+_T31 = reference.thesis_table("3-1")
+TABLE_3_1 = {m: (row.tvd_ft, row.north_ft) for m, row in _T31.iterrows()}
 
 
 def bourgoyne_well():
