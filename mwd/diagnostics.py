@@ -8,10 +8,15 @@
   that is a bias that stays for the whole stop;
 - :func:`spurious_specific_force`: the horizontal specific force an EKF
   transition matrix invents when it resolves a cycle's body-axis specific
-  force with the attitude at the start (or middle) of the cycle.
+  force with the attitude at the start (or middle) of the cycle;
+- :func:`summarize`: what a run's tables and figures need, without its
+  100 Hz reference and sensor data (a run of a thesis case holds about 1 GB
+  of them; a chapter that keeps ten runs keeps their summaries).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -167,3 +172,49 @@ def spurious_specific_force(ref, imu, measurements, update_rate, every=10) -> pd
             row[f"{where} of cycle, median (m/s^2)"] = float(np.median(np.linalg.norm((f_k - f_exact)[:, :2], axis=1)))
         rows[name] = row
     return pd.DataFrame(rows).T
+
+
+@dataclass
+class RunSummary:
+    """A run without its 100 Hz data: the per-epoch results and what the figures draw.
+
+    Attributes
+    ----------
+    scenario : mwd.scenarios.Scenario
+        The scenario run.
+    filter_name : str
+        ``"ukf"`` or ``"ekf"``.
+    seed : int
+        The seed of the run.
+    measurements : mwd.aiding.Measurements
+        The external measurements at the filter epochs.
+    estimates : mwd.filters.Estimates
+        The filter's states and standard deviations at its epochs.
+    errors : pandas.DataFrame
+        :func:`mwd.metrics.navigation_errors` of the run.
+    rms : pandas.Series
+        Their RMS (:data:`mwd.metrics.RMS_COLUMNS`).
+    stations : pandas.DataFrame
+        The reference's survey stations (``md_m``, ``t_start_s``, ``t_end_s``).
+    origin : mwd.earth.SurfaceLocation
+        The surface location.
+    timings : dict
+        Seconds per stage of the run.
+    """
+
+    scenario: object
+    filter_name: str
+    seed: int
+    measurements: object
+    estimates: object
+    errors: pd.DataFrame
+    rms: pd.Series
+    stations: pd.DataFrame
+    origin: object
+    timings: dict = field(default_factory=dict)
+
+
+def summarize(result) -> RunSummary:
+    """The :class:`RunSummary` of a :class:`mwd.scenarios.Result`; drop the Result to free its data."""
+    return RunSummary(result.scenario, result.filter_name, result.seed, result.measurements, result.estimates,
+                      result.errors, result.rms, result.ref.stations, result.ref.origin, dict(result.timings))

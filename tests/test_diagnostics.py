@@ -81,3 +81,15 @@ def test_spurious_specific_force_of_a_turning_body():
     assert sp.loc["drilling", "start of cycle, median (m/s^2)"] == pytest.approx(start, rel=1e-9)
     assert sp.loc["drilling", "mid of cycle, median (m/s^2)"] == pytest.approx(mid, rel=1e-6)
     assert start > 0.15 and mid < 0.01
+
+
+def test_summarize_keeps_the_epochs_and_drops_the_samples():
+    stations = kinematics.stationary_reference(earth.SurfaceLocation.from_degrees(51.0, -114.0, 1000.0), 5.0).stations
+    ref = SimpleNamespace(stations=stations, origin="site")
+    res = SimpleNamespace(scenario="scn", filter_name="ekf", seed=3, ref=ref, measured="big", measurements="m",
+                          estimates="est", errors="err", rms="rms", timings={"filter": 1.0})
+    s = diagnostics.summarize(res)
+    assert (s.scenario, s.filter_name, s.seed, s.measurements, s.estimates, s.errors, s.rms, s.origin) == (
+        "scn", "ekf", 3, "m", "est", "err", "rms", "site")
+    assert s.stations is stations and s.timings == {"filter": 1.0} and s.timings is not res.timings
+    assert not hasattr(s, "ref") and not hasattr(s, "measured")
