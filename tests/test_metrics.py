@@ -1,11 +1,14 @@
 """Tests of mwd.metrics: errors of the reference against itself are zero, RMS is the root
 mean square, and the thesis' Tables 5-7 and 5-8 are transcribed as printed."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from mwd import filters, metrics
+from mwd.kinematics import DRILLING, STATIONARY
 
 
 def test_reference_has_no_error(case1_reference):
@@ -40,3 +43,11 @@ def test_outage_growth():
     g = metrics.outage_growth(e, [(100.0, 160.0)])
     assert g.loc[0, "largest inside (m)"] == pytest.approx(5.9)
     assert g.loc[0, "at start (m)"] == pytest.approx(0.05)
+
+
+def test_outage_growth_share_drilling():
+    t = np.arange(0.0, 400.0)
+    e = pd.DataFrame({"t_s": t, "lat_m": 0.1, "lon_m": 0.0})
+    mode = np.where((t >= 100) & (t < 130), DRILLING, STATIONARY)  # half of the 100-160 s outage drilling
+    g = metrics.outage_growth(e, [(100.0, 160.0), (300.0, 320.0)], measurements=SimpleNamespace(t=t, mode=mode))
+    assert list(g["drilling (%)"]) == [50.0, 0.0]
