@@ -8,12 +8,12 @@ preset, drilling vibration, Case 5's shocks), for the whole Case 1 run
 import time
 
 import mwd
-from mwd import imu, kinematics, planning, sensors
+from mwd import imu, kinematics, plan_file, sensors
 from mwd.units import G0
 
 
 def main():
-    well = planning.load_plan(mwd.data_path("thesis_table_5_4.yaml"))
+    well = plan_file.load_plan(mwd.data_path("thesis_table_5_4.yaml"))
     ref = kinematics.reference_trajectory(well.survey_m(), kinematics.DrillingSchedule(speed=0.1), well.surface)
     ideal = imu.ideal_imu(ref)
     mag = imu.ideal_magnetometer(ref, "2018-01-01")

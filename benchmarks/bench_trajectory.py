@@ -19,9 +19,9 @@ from mwd.units import DEG
 
 def case1_well():
     try:
-        from mwd import planning
+        from mwd import plan_file
 
-        return planning.load_plan(__import__("mwd").data_path("thesis_table_5_4.yaml")).survey_m()
+        return plan_file.load_plan(__import__("mwd").data_path("thesis_table_5_4.yaml")).survey_m()
     except (ImportError, AttributeError, ValueError):
         R = 10.0 / (2.8 * DEG)
         kop, eob = 29.54, 29.54 + R * 50 * DEG

@@ -929,13 +929,3 @@ def _check_below_wellhead(well, owner):
         if p[j, 2] < -tol:
             raise ValueError(f"{owner[k]}: the well climbs above the wellhead, to TVD {p[j, 2]:.2f} {well.units} "
                              f"at MD {md[j]:.2f} {well.units}")
-
-
-def __getattr__(name):
-    # the plan-file reader lives in mwd.plan_file, which imports this module: forward its two entry points
-    # lazily (an import at the top would be a cycle)
-    if name in ("load_plan", "plan_from_dict"):
-        from . import plan_file
-
-        return getattr(plan_file, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -59,10 +59,10 @@ def test_resolve_prefers_the_working_directory_and_reports_misses_unchanged(tmp_
 
 
 def test_cli_plan_by_bare_name(tmp_path, monkeypatch, capsys):
-    from mwd import cli, planning
+    from mwd import cli, plan_file
     from mwd.paths import DATA_DIR
 
     monkeypatch.chdir(tmp_path)
     assert cli.main(["plan", "thesis_table_5_4"]) == 0
-    expected = planning.load_plan(DATA_DIR / "thesis_table_5_4.yaml").listing(None)
+    expected = plan_file.load_plan(DATA_DIR / "thesis_table_5_4.yaml").listing(None)
     assert capsys.readouterr().out == expected.to_csv(index=False, float_format="%.4f", lineterminator="\n")
