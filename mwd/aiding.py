@@ -39,7 +39,7 @@ from scipy import signal
 from . import magnetics
 from .kinematics import DRILLING, Reference
 from .survey import direction_nev, dogleg, ratio_factor
-from .units import DEG
+from .units import DEG, wrap_2pi
 
 @dataclass(frozen=True)
 class AidingConfig:
@@ -231,7 +231,7 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         bearing = inc < cfg.vertical_inclination
         # near vertical: the bearing of body z from magnetic north (azimuth + gravity toolface; at
         # exactly zero inclination the survey returns azimuth 0 and the magnetic toolface)
-        return np.mod(np.where(bearing, azi_m + tf, azi_m) + declination, 2 * np.pi), bearing
+        return wrap_2pi(np.where(bearing, azi_m + tf, azi_m) + declination), bearing
 
     heading = np.empty(len(st))
     is_bearing = np.zeros(len(st), dtype=bool)

@@ -54,7 +54,7 @@ import pandas as pd
 from .attitude import VERTICAL_EPS, borehole_frame_nev
 from .earth import SurfaceLocation
 from .survey import LISTING_COLUMNS, Survey, direction_nev, dogleg, inc_azi_from_direction, listing_grid
-from .units import DEG, DLS_COURSE_LENGTH, LENGTH_UNIT, check_length_units
+from .units import DEG, DLS_COURSE_LENGTH, LENGTH_UNIT, check_length_units, wrap_2pi
 
 #: names of key points, in drilling order
 POINT_NAMES = ("KOP", "EOB", "DOP", "EOD", "TD")
@@ -226,7 +226,7 @@ class PlannedWell:
         for s in md:
             labels.append("/".join(n for n in POINT_NAMES if n in self.points and self.points[n] == s))
         return pd.DataFrame(
-            {"MD": md, "Inc": inc / DEG, "Azi": np.mod(azi, 2 * np.pi) / DEG, "TVD": pos[:, 2],
+            {"MD": md, "Inc": inc / DEG, "Azi": wrap_2pi(azi) / DEG, "TVD": pos[:, 2],
              "North": pos[:, 0], "East": pos[:, 1], "DLS": self._dls_above(md), "Point": labels},
             columns=list(PLAN_LISTING_COLUMNS),
         )
@@ -284,15 +284,15 @@ class _Builder:
         self.inc.append(inc1)
         self.azi.append(azi1)
         self.sections.append(Section(kind, md0, md0 + length, float(beta),
-                                     None if toolface is None else float(np.mod(toolface, 2 * np.pi)),
-                                     None if azimuth is None else float(np.mod(azimuth, 2 * np.pi))))
+                                     None if toolface is None else float(wrap_2pi(toolface)),
+                                     None if azimuth is None else float(wrap_2pi(azimuth))))
 
     def mark(self, name):
         self.points[name] = self.md[-1]
 
     def finish(self, name, surface, design, target=None):
         inc = np.array(self.inc)
-        azi = np.mod(np.array(self.azi), 2 * np.pi)
+        azi = wrap_2pi(np.array(self.azi))
         # vertical stations take the azimuth of the arc that leaves them (the
         # kick-off bearing), else that of the station above: the attitude is
         # then continuous at the KOP; at zero inclination the dogleg does not
@@ -371,7 +371,7 @@ def _reach(target_north, target_east, units):
     if H <= _LENGTH_TOL * max(1.0, abs(n), abs(e)):
         raise ValueError(f"target: horizontal displacement {H:g} {units}: the target is straight below the "
                          f"wellhead, a vertical well needs no directional design")
-    return H, math.atan2(e, n) % (2 * math.pi)
+    return H, wrap_2pi(math.atan2(e, n))
 
 
 # --------------------------------------------------------------------------
@@ -605,7 +605,7 @@ def design_build_hold_drop_to_inclination(kop_tvd, azimuth, build_radius, hold_i
     """
     check_length_units(units)
     kop, tvd = _kop_target(kop_tvd, target_tvd, units)
-    A = _finite("azimuth", azimuth) % (2 * math.pi)
+    A = wrap_2pi(_finite("azimuth", azimuth))
     R1 = _positive("build_radius", build_radius)
     R2 = _positive("drop_radius", drop_radius)
     theta = _positive("hold_inclination", hold_inclination)
@@ -785,7 +785,7 @@ def _segment_arc(b, seg, where, max_inc):
                 raise ValueError(f"{where}: {key}: not used with to_inclination and to_azimuth (the toolface and "
                                  f"length follow from the two directions)")
         inc1 = _finite(f"{where}: to_inclination", seg.to_inclination)
-        azi1 = _finite(f"{where}: to_azimuth", seg.to_azimuth) % (2 * math.pi)
+        azi1 = wrap_2pi(_finite(f"{where}: to_azimuth", seg.to_azimuth))
         if not 0 <= inc1 <= math.pi:
             raise ValueError(f"{where}: to_inclination {inc1 / DEG:g} deg is outside [0, 180] deg")
         beta = float(dogleg(inc0, azi0, inc1, azi1))
@@ -812,7 +812,7 @@ def _segment_arc(b, seg, where, max_inc):
                                  f"off toward) instead of toolface")
             if seg.azimuth is None:
                 raise ValueError(f"{where}: an arc from vertical needs azimuth (the bearing it kicks off toward)")
-            kick_azi = _finite(f"{where}: azimuth", seg.azimuth) % (2 * math.pi)
+            kick_azi = wrap_2pi(_finite(f"{where}: azimuth", seg.azimuth))
             n0 = np.array([math.cos(kick_azi), math.sin(kick_azi), 0.0])
         else:
             if seg.azimuth is not None:

@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ._kernels.survey import RF_SERIES_LIMIT, arc_eval, ratio_factor_ufunc  # noqa: F401 (RF_SERIES_LIMIT: public)
+from ._kernels.survey import RF_SERIES_LIMIT  # noqa: F401 (public: the series limit of ratio_factor)
+from ._kernels.survey import arc_eval, dogleg_ufunc, ratio_factor_ufunc
 from .files import read_csv_columns
 from .units import DEG, DLS_COURSE_LENGTH, check_length_units, wrap_2pi, wrap_pi
 
@@ -81,8 +82,7 @@ def dogleg(inc1, azi1, inc2, azi2):
     the well-conditioned form recommended by Sawaryn and Thorogood (2005)
     for small angles (the ``acos`` form loses half the digits there).
     """
-    s = np.sin(0.5 * (inc2 - inc1)) ** 2 + np.sin(inc1) * np.sin(inc2) * np.sin(0.5 * (azi2 - azi1)) ** 2
-    return 2.0 * np.arcsin(np.sqrt(np.clip(s, 0.0, 1.0)))
+    return dogleg_ufunc(inc1, azi1, inc2, azi2)
 
 
 def ratio_factor(beta):

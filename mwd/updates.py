@@ -71,6 +71,7 @@ from ._kernels.attitude import dcm
 from ._kernels.earth import local_nev
 from ._kernels.filters import dcm_batch, local_nev_batch, tool_angles_batch
 from ._kernels.filters import tool_angles as _inc_azi_tf
+from ._kernels.survey import dogleg as _dogleg
 from ._kernels.survey import ratio_factor as _ratio_factor
 from ._kernels.units import wrap_2pi as _wrap_2pi
 from .aiding import Measurements, mcm_position_sigma
@@ -252,18 +253,11 @@ def _cupt_noise(x, r, aux):
 
 
 @njit(cache=True, inline="always")
-def _dogleg_c(i1, a1, i2, a2):
-    s = math.sin(0.5 * (i2 - i1)) ** 2 + math.sin(i1) * math.sin(i2) * math.sin(0.5 * (a2 - a1)) ** 2
-    s = min(max(s, 0.0), 1.0)
-    return 2.0 * math.asin(math.sqrt(s))
-
-
-@njit(cache=True, inline="always")
 def _cupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
     inc1, azi1, d_md = aux[0], aux[1], aux[2]
     t1 = (math.sin(inc1) * math.cos(azi1), math.sin(inc1) * math.sin(azi1), math.cos(inc1))
     inc, azi, tf = _inc_azi_tf(q, C)
-    b = _dogleg_c(inc1, azi1, inc, azi)
+    b = _dogleg(inc1, azi1, inc, azi)
     f = 0.5 * d_md * _ratio_factor(b)
     local_nev(pos[0], pos[1], pos[2], r0, Cen, tmp)
     t2 = (math.sin(inc) * math.cos(azi), math.sin(inc) * math.sin(azi), math.cos(inc))
@@ -275,7 +269,7 @@ def _cupt_c(q, v, pos, aux, r0, Cen, Zi, r, nr, C, tmp):
 def _cupt_noise_c(q, r_tab, aux, nr, Rd, m, C):
     inc1, azi1, md_sigma, pos_floor = aux[0], aux[1], aux[6], aux[7]
     inc2, azi2, _ = _inc_azi_tf(q, C)
-    rf = 0.5 * _ratio_factor(_dogleg_c(inc1, azi1, inc2, azi2))
+    rf = 0.5 * _ratio_factor(_dogleg(inc1, azi1, inc2, azi2))
     t1 = (math.sin(inc1) * math.cos(azi1), math.sin(inc1) * math.sin(azi1), math.cos(inc1))
     t2 = (math.sin(inc2) * math.cos(azi2), math.sin(inc2) * math.sin(azi2), math.cos(inc2))
     for a in range(3):

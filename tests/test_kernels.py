@@ -196,6 +196,20 @@ def test_ratio_factor_and_sin_ratio_against_their_formulas(rng):
     np.testing.assert_allclose(sr, ref, rtol=1e-13)
 
 
+def test_dogleg_kernel_against_the_angle_between_directions(rng):
+    # the dogleg is the angle between the two unit tangents (N, E, TVD); the arccos of their dot product
+    # loses digits near 0 and pi, so compare with the arctan2 of cross and dot products
+    i1, a1, i2, a2 = rng.uniform(0, np.pi, N), rng.uniform(0, 2 * np.pi, N), rng.uniform(0, np.pi, N), \
+        rng.uniform(0, 2 * np.pi, N)
+    t1, t2 = survey.direction_nev(i1, a1), survey.direction_nev(i2, a2)
+    ref = np.arctan2(np.linalg.norm(np.cross(t1, t2), axis=1), np.sum(t1 * t2, axis=1))
+    d = np.array([ksurv.dogleg(*x) for x in zip(i1, a1, i2, a2)])
+    np.testing.assert_allclose(d, ref, rtol=0, atol=1e-7)  # asin(sqrt(.)) near pi: sqrt(eps) ~ 1.5e-8
+    np.testing.assert_array_equal(ksurv.dogleg_ufunc(i1, a1, i2, a2), d)
+    np.testing.assert_array_equal(survey.dogleg(i1, a1, i2, a2), d)
+    assert ksurv.dogleg(0.3, 1.0, 0.3, 1.0) == 0.0
+
+
 def test_arc_eval_against_eqs_3_12_and_3_13(rng):
     s = survey.Survey.from_degrees([0, 100, 250, 400, 700, 900], [0, 10, 35, 35.5, 80, 95], [0, 40, 45, 300, 310, 10])
     md = np.sort(rng.uniform(s.md[0], s.md[-1], N))

@@ -1,8 +1,9 @@
 """Kernels of :mod:`mwd.survey`: the ratio factor and the minimum-curvature arcs (thesis eqs. 3.4-3.5, 3.12-3.13).
 
-The ratio factor is written once, here, as a scalar function: the filter
-kernels call it compiled and :func:`mwd.survey.ratio_factor` is its NumPy
-ufunc. This module imports nothing from :mod:`mwd.survey`, which imports it.
+The ratio factor and the dogleg are written once, here, as scalar
+functions: the filter kernels call them compiled and
+:func:`mwd.survey.ratio_factor` and :func:`mwd.survey.dogleg` are their NumPy
+ufuncs. This module imports nothing from :mod:`mwd.survey`, which imports it.
 """
 
 import math
@@ -33,6 +34,22 @@ _ratio_factor.__doc__ = _RF_DOC
 ratio_factor = njit(cache=True, inline="always")(_ratio_factor)
 #: the same scalar function as a NumPy ufunc (float64 to float64), behind :func:`mwd.survey.ratio_factor`
 ratio_factor_ufunc = vectorize(["float64(float64)"], cache=True)(_ratio_factor)
+
+
+def _dogleg(i1, a1, i2, a2):
+    s = math.sin(0.5 * (i2 - i1)) ** 2 + math.sin(i1) * math.sin(i2) * math.sin(0.5 * (a2 - a1)) ** 2
+    return 2.0 * math.asin(math.sqrt(min(max(s, 0.0), 1.0)))
+
+
+_dogleg.__doc__ = """Dogleg angle (rad) between two survey directions (inc, azi in rad), thesis eq. 3.1.
+
+``2 asin(sqrt(sin^2((I2-I1)/2) + sin I1 sin I2 sin^2((A2-A1)/2)))``, the
+well-conditioned form of Sawaryn and Thorogood (2005).
+"""
+#: the dogleg of one course, compiled (see :func:`mwd.survey.dogleg`)
+dogleg = njit(cache=True, inline="always")(_dogleg)
+#: the same scalar function as a NumPy ufunc, behind :func:`mwd.survey.dogleg`
+dogleg_ufunc = vectorize(["float64(float64, float64, float64, float64)"], cache=True)(_dogleg)
 
 
 @njit(cache=True, inline="always")
