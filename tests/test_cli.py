@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mwd import data_path
+from mwd import data_path, reference
 
 
 def run(*args):
@@ -30,8 +30,9 @@ def test_survey_mcm_reproduces_table_3_1():
     assert code == 0 and err == ""
     df = pd.read_csv(io.StringIO(out))
     assert list(df.columns) == ["MD", "Inc", "Azi", "TVD", "North", "East", "DLS"]
-    assert df.TVD.iloc[-1] == pytest.approx(1653.99, abs=0.01)
-    assert df.North.iloc[-1] == pytest.approx(954.93, abs=0.01)
+    table = reference.thesis_table("3-1")  # Table 3-1 (Bourgoyne et al. 1991), data/reference
+    assert df.TVD.iloc[-1] == pytest.approx(table.loc["mcm", "tvd_ft"], abs=0.01)
+    assert df.North.iloc[-1] == pytest.approx(table.loc["mcm", "north_ft"], abs=0.01)
     assert df.DLS.iloc[1:].to_numpy() == pytest.approx(3.0)  # deg/100 ft
 
 
