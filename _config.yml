@@ -60,7 +60,9 @@ sphinx:
       - [py:class, '.*[\s"''{}()/,].*']
       - [py:class, '[a-z_][a-z0-9_]*|\d+']
       - [py:class, 'North|East|TVD|Hz']
-      - [py:class, '(numpy|pandas|datetime|filterpy)\..+|DataFrame']
+      - [py:class, '(numpy|pandas|datetime|filterpy|pathlib)\..+|DataFrame']
+      # the compiled kernels (mwd._kernels, mwd._ekf) are internals without an API page
+      - ['py:.*', 'mwd\._.*']
       - [py:mod, 'ppigrf']
     bibtex_reference_style: author_year
     nb_execution_raise_on_error: true

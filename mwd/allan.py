@@ -18,6 +18,7 @@ from scipy.optimize import curve_fit
 #: peak of the Allan deviation of a first-order Gauss-Markov process of unit
 #: standard deviation, reached at an averaging time of 1.8927 correlation times
 GM_ADEV_PEAK = 0.6173642830660973
+#: the averaging time of that peak, in correlation times
 GM_ADEV_PEAK_TAU = 1.8926704430299823
 
 

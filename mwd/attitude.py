@@ -89,8 +89,10 @@ def C_bn_from_inc_azi_tf(inc, azi, tf):
     """
     inc, azi, tf = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (inc, azi, tf)))
     x, t, z = body_axes_nev(inc, azi, tf)
-    return np.stack([np.stack([x[1], t[1], z[1]], -1), np.stack([x[0], t[0], z[0]], -1),
-                     np.stack([-x[2], -t[2], -z[2]], -1)], -2)
+    C_bw = np.stack([np.stack(np.broadcast_arrays(*v), -1) for v in (x, t, z)], -1)  # columns in NEV
+    # the one NEV -> ENU conversion; its product also keeps zero entries +0.0 (a -0.0 would turn the
+    # atan2 of Euler angles at the vertical by pi)
+    return T_NEV_ENU @ C_bw
 
 
 def inc_azi_tf_from_C_bn(C_bn):

@@ -88,7 +88,7 @@ def dogleg(inc1, azi1, inc2, azi2):
 def ratio_factor(beta):
     """Minimum-curvature ratio factor ``RF = (2 / beta) tan(beta / 2)``, thesis eq. 3.4.
 
-    Below :data:`RF_SERIES_LIMIT` (0.02 rad) the Taylor series of eq. 3.5 is
+    Below :data:`mwd._kernels.survey.RF_SERIES_LIMIT` (0.02 rad) the Taylor series of eq. 3.5 is
     used, ``1 + b^2/12 (1 + b^2/10 (1 + 17 b^2/168 (1 + 31 b^2/306)))``, which
     is exact to rounding there and avoids 0/0 at a straight course.
 
