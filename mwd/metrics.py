@@ -133,3 +133,16 @@ def outage_growth(errors: pd.DataFrame, outages, recover_s=120.0, measurements=N
                     f"{recover_s:.0f} s after (m)": horiz[i1]})
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def span(values, fmt):
+    """The range of ``values`` as text, ``"lo–hi"`` formatted with ``fmt`` (``"lo"`` when both print alike).
+
+    For prose that quotes a range of results, e.g. ``span([0.071, 0.079], ".2f")``
+    gives ``"0.07–0.08"`` and ``span([0.5, 0.5004], ".2f")`` gives ``"0.50"``.
+    """
+    values = np.asarray(values, dtype=float)
+    if values.size == 0 or not np.isfinite(values).all():
+        raise ValueError(f"span: values must be finite and not empty, got {values!r}")
+    lo, hi = f"{values.min():{fmt}}", f"{values.max():{fmt}}"
+    return lo if lo == hi else f"{lo}–{hi}"

@@ -76,3 +76,10 @@ def test_outage_growth_share_drilling():
     mode = np.where((t >= 100) & (t < 130), DRILLING, STATIONARY)  # half of the 100-160 s outage drilling
     g = metrics.outage_growth(e, [(100.0, 160.0), (300.0, 320.0)], measurements=SimpleNamespace(t=t, mode=mode))
     assert list(g["drilling (%)"]) == [50.0, 0.0]
+
+
+def test_span_prints_the_range_once_when_both_ends_print_alike():
+    assert metrics.span([0.079, 0.071, 0.075], ".2f") == "0.07–0.08"
+    assert metrics.span([0.5, 0.5004], ".2f") == "0.50"
+    with pytest.raises(ValueError, match="span: values must be finite"):
+        metrics.span([1.0, float("nan")], ".2f")
