@@ -45,6 +45,8 @@ sphinx:
   extra_extensions:
     - sphinx.ext.autodoc
     - sphinx.ext.napoleon
+    # MathJax served from the build, so the equations render offline
+    - sphinx-mathjax-offline
   config:
     autodoc_member_order: bysource
     autodoc_typehints: none

@@ -142,3 +142,20 @@ def test_no_errors_or_tracebacks(nb):
             elif out["output_type"] == "stream" and out.get("name") == "stderr" and "Traceback" in "".join(out["text"]):
                 bad.append((i, "".join(out["text"])[-300:]))
     assert not bad, f"{nb.name}: code cells with errors: {bad}"
+
+
+def test_the_built_book_loads_mathjax_from_itself():
+    """Every page that typesets math loads MathJax from the build (it reads offline), none from the network."""
+    if not EXECUTED:
+        pytest.skip("needs the book build (make test sets MWD_EXECUTED_NOTEBOOKS after it)")
+    html = Path(EXECUTED).parent / "html"
+    pages = sorted(html.rglob("*.html"))
+    assert pages, f"no pages under {html}"
+    loaded = {}
+    for page in pages:
+        for src in re.findall(r'<script[^>]*\bsrc="([^"]*mathjax[^"]*)"', page.read_text(encoding="utf-8"), re.I):
+            assert not re.match(r"(https?:)?//", src), f"{page.relative_to(html)}: MathJax from the network: {src}"
+            target = (page.parent / src.split("?")[0]).resolve()
+            assert target.is_file(), f"{page.relative_to(html)}: {src} is not in the build"
+            loaded[page.name] = src
+    assert "ch02_strapdown_ins.html" in loaded, "chapter 2 (equations) loads no MathJax"
