@@ -8,8 +8,10 @@ BIN    := $(abspath $(VENV))/bin
 STAMP  := $(VENV)/.installed
 JOBS   ?= 2
 # warnings are errors (-W), every cross-reference must resolve (-n); each notebook is executed once,
-# and the executed copies land in _build/jupyter_execute for tests/test_notebooks.py
+# $(JOBS) at a time, by tools/execute_notebooks.py into a fresh notebook cache, which the build reads
+# (execute_notebooks: cache); the executed copies land in _build/jupyter_execute for tests/test_notebooks.py
 JB     := $(BIN)/jupyter-book build . --all -W -n --keep-going
+EXEC   := $(BIN)/python tools/execute_notebooks.py --jobs $(JOBS)
 
 # notebooks and jupyter find the venv's python and kernel first
 export PATH := $(BIN):$(PATH)
@@ -29,6 +31,7 @@ $(STAMP): requirements.txt pyproject.toml
 setup: $(STAMP)
 
 book: setup
+	$(EXEC)
 	$(JB)
 
 # unit tests on $(JOBS) workers; tests/test_install.py's wheel test (marked slow) is among them

@@ -16,9 +16,12 @@ exclude_patterns:
   - tests
   - benchmarks
   - data
+  - tools
 
+# `make book` executes every notebook anew (tools/execute_notebooks.py, in parallel) into
+# _build/.jupyter_cache before the build; the build takes the outputs from there
 execute:
-  execute_notebooks: force
+  execute_notebooks: cache
   timeout: 900
   allow_errors: false
 

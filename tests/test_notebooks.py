@@ -1,8 +1,9 @@
 """The book's notebooks: how they are stored, and how they ran in the book build.
 
 The storage checks always run. The execution checks read the executed copies
-that the strict book build (``jupyter-book build``, ``execute_notebooks: force``)
-writes to ``_build/jupyter_execute``; ``make test`` builds the book and then runs
+that the strict book build writes to ``_build/jupyter_execute`` (the notebooks are
+executed by ``tools/execute_notebooks.py``, the build takes their outputs from its
+cache); ``make test`` builds the book and then runs
 this file with ``MWD_EXECUTED_NOTEBOOKS`` pointing there, so every notebook is
 executed once and both the build and these checks see that one execution.
 Without the variable the execution checks are skipped.
@@ -60,6 +61,18 @@ def test_toc_and_book_folder_agree():
                  and ".ipynb_checkpoints" not in p.parts and "_build" not in p.parts}
     missing = sorted(str(p.relative_to(ROOT)) for p in documents - set(resolved.values()))
     assert not missing, f"book/ files that _toc.yml does not list (only_build_toc_files leaves them out): {missing}"
+
+
+def test_the_parallel_executor_runs_every_notebook_of_the_toc():
+    """tools/execute_notebooks.py executes what the build shows: every notebook of _toc.yml, once."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("execute_notebooks", ROOT / "tools" / "execute_notebooks.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    toc = list(_toc_files(yaml.safe_load((ROOT / "_toc.yml").read_text(encoding="utf-8"))))
+    expected = [ROOT / f"{e}.ipynb" for e in toc if (ROOT / f"{e}.ipynb").is_file()]
+    assert tool.toc_notebooks(ROOT) == expected
 
 
 def test_api_page_documents_every_public_module():

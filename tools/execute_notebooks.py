@@ -1,0 +1,104 @@
+"""Execute the book's notebooks in parallel into the build's notebook cache.
+
+Jupyter Book v1 executes notebooks one after the other. This script runs every
+notebook of ``_toc.yml`` once, ``--jobs`` at a time, with the same executor
+(``jupyter_cache``'s ``single_nb_execution``, in the notebook's own folder, the
+timeout of ``_config.yml``), and stores the executed notebooks in a fresh
+``_build/.jupyter_cache``; ``jupyter-book build`` (``execute_notebooks: cache``)
+then takes their outputs from there instead of executing them again.
+
+The cache is made anew on every run, so a build never shows the outputs of an
+older package. A notebook that fails stops the script with its traceback and
+status 1, and leaves no cache behind (the build would then execute and report
+it itself).
+
+Usage: ``python tools/execute_notebooks.py [--jobs N] [--root .]``
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import nbformat
+import yaml
+from jupyter_cache import get_cache
+from jupyter_cache.base import CacheBundleIn
+from jupyter_cache.executors.utils import single_nb_execution
+
+CACHE = Path("_build") / ".jupyter_cache"
+
+
+def toc_notebooks(root: Path) -> list[Path]:
+    """The ``.ipynb`` files of ``_toc.yml``, in the order of the book."""
+    toc = yaml.safe_load((root / "_toc.yml").read_text(encoding="utf-8"))
+    files = [toc["root"]]
+
+    def walk(node):
+        if isinstance(node, dict):
+            if "file" in node:
+                files.append(node["file"])
+            for value in node.values():
+                walk(value)
+        elif isinstance(node, list):
+            for item in node:
+                walk(item)
+
+    walk(toc.get("parts", toc.get("chapters", [])))
+    return [root / f"{f}.ipynb" for f in files if (root / f"{f}.ipynb").exists()]
+
+
+def _execute(path: str, timeout: int) -> tuple[str, str, float, str | None]:
+    nb = nbformat.read(path, as_version=4)
+    result = single_nb_execution(nb, cwd=str(Path(path).parent), timeout=timeout, allow_errors=False)
+    return path, nbformat.writes(nb), result.time, result.exc_string if result.err is not None else None
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jobs", type=int, default=2, help="notebooks executed at a time")
+    parser.add_argument("--root", type=Path, default=Path("."), help="the book's folder (holds _toc.yml)")
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        print(f"execute_notebooks: --jobs: must be at least 1, got {args.jobs}", file=sys.stderr)
+        return 2
+    root = args.root.resolve()
+    config = yaml.safe_load((root / "_config.yml").read_text(encoding="utf-8"))
+    timeout = int(config.get("execute", {}).get("timeout", 900))
+    notebooks = toc_notebooks(root)
+    cache_dir = root / CACHE
+    shutil.rmtree(cache_dir, ignore_errors=True)
+    # the later chapters run the filters and take longest: start them first
+    order = list(reversed(notebooks))
+    start = time.perf_counter()
+    executed = {}
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [pool.submit(_execute, str(p), timeout) for p in order]
+        for future in as_completed(futures):
+            path, text, seconds, error = future.result()
+            name = Path(path).relative_to(root)
+            if error is not None:
+                for other in futures:
+                    other.cancel()
+                print(f"execute_notebooks: {name} failed:\n{error}", file=sys.stderr)
+                shutil.rmtree(cache_dir, ignore_errors=True)
+                return 1
+            print(f"executed {name} in {seconds:.1f} s", flush=True)
+            executed[path] = (text, seconds)
+    cache = get_cache(str(cache_dir))
+    for path in map(str, notebooks):
+        text, seconds = executed[path]
+        cache.add_nb_to_project(path)
+        cache.cache_notebook_bundle(
+            CacheBundleIn(nbformat.reads(text, as_version=4), path, data={"execution_seconds": seconds}),
+            check_validity=False, overwrite=True)
+    print(f"{len(notebooks)} notebooks executed on {args.jobs} processes in "
+          f"{time.perf_counter() - start:.0f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
