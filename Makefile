@@ -17,7 +17,7 @@ EXEC   := $(BIN)/python tools/execute_notebooks.py --jobs $(JOBS)
 export PATH := $(BIN):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: setup book test unit notebooks benchmarks clean
+.PHONY: setup book test unit notebooks benchmarks layout clean
 
 # the package is installed with its dependencies checked (no --no-deps): a dependency that
 # pyproject.toml declares and requirements.txt lacks is installed, not hidden
@@ -43,6 +43,12 @@ notebooks: book
 	MWD_EXECUTED_NOTEBOOKS=_build/jupyter_execute $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
 
 test: unit notebooks
+
+# the built book in headless Chromium at 1,280 px with the network refused: every equation typeset,
+# no table or equation wider than the text column (needs Chromium: Debian's package chromium)
+layout: book
+	$(BIN)/python -m pip install --quiet 'playwright>=1.40'
+	$(BIN)/python tools/check_layout.py --html _build/html
 
 benchmarks: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
