@@ -51,11 +51,15 @@ def _cholesky(A, L):
 
 @njit(cache=True)
 def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
-            qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts):
+            qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
+            out_nis, out_cov):
     """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
     ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
-    :class:`mwd.updates.EpochTable` of the epochs. Returns ``(-1, 0)`` on
+    :class:`mwd.updates.EpochTable` of the epochs. ``out_nis`` (n, K): the NIS
+    of each kind's block of the stacked innovation (left as it is where the
+    kind had no update); ``out_cov`` (n, 15, 15) the covariance after each
+    epoch, or (0, 15, 15) for none. Returns ``(-1, 0)`` on
     success, or ``(epoch, stage)`` where the covariance stopped being
     positive definite: stage 0 the innovation covariance of the epoch's
     update, 1 the covariance after it.
@@ -182,6 +186,13 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             Lm = L[:m, :m]
             if not _cholesky(S, Lm):
                 return j, 0
+            r = 0
+            for u in range(nu_):
+                nr = nrow[u]
+                Sk = S[r:r + nr, r:r + nr].copy()
+                vk = nu[r:r + nr].copy()
+                out_nis[j, kinds[u]] = vk @ np.linalg.solve(Sk, vk)
+                r += nr
             # K = P H^T S^-1, from S = L L^T
             Kt = np.linalg.solve(Lm, PHt.T)
             Kt = np.linalg.solve(Lm.T, Kt)
@@ -205,4 +216,6 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         out_ba[j] = ba[0]
         for a in range(N):
             out_sigma[j, a] = math.sqrt(P[a, a])
+        if out_cov.shape[0] > 0:
+            out_cov[j] = P
     return -1, 0

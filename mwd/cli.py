@@ -9,6 +9,8 @@ sensor-survey  inclination, azimuth and toolface from accelerometer and
 magnetic       declination, dip and total field from IGRF-14
 plan           the survey listing of a YAML well plan (Types 1-3, segments)
 simulate       run a scenario (thesis Cases 1-5) with the UKF or the EKF
+montecarlo     many draws of a scenario on a Dask cluster: RMS spread and
+               the filter's consistency (NEES, NIS)
 trajectory     reference trajectory and error-free IMU of a plan drilled
                by a schedule, written as CSV files
 =============  ============================================================
@@ -262,6 +264,54 @@ def _cmd_simulate(args):
     return text
 
 
+def _cmd_montecarlo(args):
+    from . import montecarlo
+
+    if Path(args.file).is_dir():
+        files.check_input_file(args.file, "scenario file")
+    if args.runs < 1:
+        raise ValueError(f"--runs: {args.runs} must be at least 1")
+    if args.first_seed < 0:
+        raise ValueError(f"--first-seed: {args.first_seed} must be a non-negative integer")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers: {args.workers} must be at least 1")
+    scn = scenarios.load_scenario(args.file)
+    args.interrupted = f"interrupted; the completed draws are kept in {args.out} (--resume continues)"
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.runs, desc=f"{scn.name} {args.filter.upper()}", unit="draw", leave=False)
+
+        def progress(i, n):
+            bar.n = i
+            bar.refresh()
+    else:
+        progress = None
+    try:
+        draws, epochs = montecarlo.run_job(scn, args.filter, args.runs, args.out, first_seed=args.first_seed,
+                                           workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                                           progress=progress, timeout_s=args.timeout)
+    except ValueError as exc:
+        msg = str(exc)
+        for internal, option in (("scheduler:", "--scheduler:"), ("runs:", "--runs:"), ("first_seed:", "--first-seed:")):
+            if msg.startswith(internal):
+                msg = option + msg[len(internal):]
+        raise ValueError(msg) from None
+    finally:
+        if bar is not None:
+            bar.close()
+    return montecarlo.summary_text(draws, epochs, scn, args.filter) + f"results in {args.out}\n"
+
+
+def _seed_number(text):
+    """A whole number for ``--first-seed`` (argparse reports anything else)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+
+
 def build_parser():
     p = _Parser(prog="python -m mwd", description="Inertial MWD surveying tools (the mwd package).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -317,6 +367,18 @@ def build_parser():
     si.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     si.add_argument("--out", help="folder for rms.csv, estimates.csv and the figures")
     si.set_defaults(run=_cmd_simulate)
+
+    mc = sub.add_parser("montecarlo", help="many draws of a scenario (Dask): RMS spread, NEES and NIS")
+    mc.add_argument("file", help="scenario YAML (or a name such as case1)")
+    mc.add_argument("--runs", type=int, required=True, help="number of draws N")
+    mc.add_argument("--filter", choices=("ukf", "ekf"), default="ukf", help="navigation filter (default ukf)")
+    mc.add_argument("--first-seed", type=_seed_number, default=1, help="seed of the first draw (default 1)")
+    mc.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    mc.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:8786)")
+    mc.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for --scheduler (default 10)")
+    mc.add_argument("--out", required=True, help="output folder (Parquet tables and manifest)")
+    mc.add_argument("--resume", action="store_true", help="continue a job in --out, skipping its completed draws")
+    mc.set_defaults(run=_cmd_montecarlo)
     return p
 
 
@@ -330,7 +392,8 @@ def main(argv=None):
         sys.stderr.write(f"python -m mwd {args.command}: error: {msg}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        sys.stderr.write(f"python -m mwd {args.command}: interrupted; no output was written or changed\n")
+        what = getattr(args, "interrupted", "interrupted; no output was written or changed")
+        sys.stderr.write(f"python -m mwd {args.command}: {what}\n")
         return EXIT_INTERRUPTED
     sys.stdout.write(text)
     return 0

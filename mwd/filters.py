@@ -155,6 +155,10 @@ class Estimates:
     ba: np.ndarray
     sigma: np.ndarray
     updates: list = field(default_factory=list)
+    #: (n, K) NIS of each update kind (:data:`mwd.updates.KIND_NAMES`) at each epoch, NaN where it had none
+    nis: np.ndarray | None = None
+    #: (n, 15, 15) covariance after each epoch's update, when :func:`run_filter` was asked for it
+    cov: np.ndarray | None = None
 
 
 def _chol(P, t, what):
@@ -197,6 +201,7 @@ class UKF:
         self._lambda = fcfg.alpha**2 * (N_STATES + fcfg.kappa) - N_STATES
         self.t = 0.0
         self.last = "initialisation"
+        self.innovation = None
 
     def _sigma(self):
         # filterpy's MerweScaledSigmaPoints.sigma_points about a zero error, written out:
@@ -234,12 +239,14 @@ class UKF:
         z, R, h, ang, name = _stack(ups)
         self.last = name
         d, X = self._sigma()
-        dx, self.P = unscented_update(self.P, d, h(X), self.Wm, self.Wc, z, R, ang, t, name)
+        dx, self.P, nu, Pzz = unscented_update(self.P, d, h(X), self.Wm, self.Wc, z, R, ang, t, name,
+                                               innovation=True)
+        self.innovation = (nu, Pzz)
         self.x = boxplus(self.x, dx[None, :])
         # positive definiteness is checked by the Cholesky of the next sigma-point draw, which names this update
 
 
-def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update"):
+def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update", innovation=False):
     """The UKF measurement update on sigma-point deviations (Julier et al. 1995; Wan and van der Merwe 2000).
 
     Parameters
@@ -247,11 +254,13 @@ def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update"):
     P : (n, n) prior covariance; d : (2n+1, n) sigma-point deviations from the prior mean;
     Z : (2n+1, m) the measurement model at the sigma points; Wm, Wc : weights;
     z : (m,) measurement; R : (m, m) its covariance;
-    angles : (m,) bool, components that are angles (residuals wrapped to (-pi, pi]).
+    angles : (m,) bool, components that are angles (residuals wrapped to (-pi, pi]);
+    innovation : bool, also return the innovation ``nu`` (m,) and its covariance ``Pzz`` (m, m).
 
     Returns
     -------
-    dx : (n,) the correction to add to the prior mean; P : (n, n) the posterior covariance.
+    dx : (n,) the correction to add to the prior mean; P : (n, n) the posterior covariance
+    (then ``nu``, ``Pzz`` with ``innovation``).
     """
     ang = np.zeros(z.size, bool) if angles is None else np.asarray(angles, bool)
     zbar = Wm @ Z
@@ -266,6 +275,8 @@ def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update"):
     Lz = _chol(Pzz, t, name)
     K = np.linalg.solve(Lz.T, np.linalg.solve(Lz, Pxz.T)).T
     Pn = P - K @ Pzz @ K.T
+    if innovation:
+        return K @ nu, 0.5 * (Pn + Pn.T), nu, Pzz
     return K @ nu, 0.5 * (Pn + Pn.T)
 
 
@@ -289,6 +300,7 @@ class EKF:
         self.cfg = fcfg
         self.coupling = coupling
         self.t = 0.0
+        self.innovation = None
 
     def F(self, C):
         """The error dynamics at the current position and velocity, body-to-nav DCM ``C`` for the bias terms."""
@@ -342,6 +354,7 @@ class EKF:
         nu[ang] = wrap_pi(nu[ang])
         S = H @ self.P @ H.T + R
         Ls = _chol(S, t, name)
+        self.innovation = (nu.copy(), S)
         K = np.linalg.solve(Ls.T, np.linalg.solve(Ls, H @ self.P)).T
         self.x = boxplus(self.x, (K @ nu)[None, :])
         I_KH = np.eye(N_STATES) - K @ H
@@ -359,15 +372,36 @@ def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None) -> Estimates:
+def kind_nis(nu, S, sizes):
+    """NIS ``nu_k^T S_kk^-1 nu_k`` of each block of a stacked innovation.
+
+    ``nu`` (m,) and ``S`` (m, m): the stacked innovation and its covariance;
+    ``sizes``: the rows of each update in stacking order. Returns a list, one
+    NIS per update: each is chi-square with its rows as degrees of freedom
+    when the filter is consistent.
+    """
+    out = []
+    i = 0
+    for m in sizes:
+        v = nu[i:i + m]
+        out.append(float(v @ np.linalg.solve(S[i:i + m, i:i + m], v)))
+        i += m
+    return out
+
+
+def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False) -> Estimates:
     """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
     since the last epoch, then apply the updates of the epoch stacked into
-    one measurement.
+    one measurement. The estimates carry the NIS of each update kind at each
+    epoch (:attr:`Estimates.nis`, from the block of the stacked innovation
+    that is the kind's) and, with ``full_cov``, the whole covariance after
+    each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); neither changes the
+    filter's arithmetic.
     """
     if isinstance(filt, EKF) and filt.compiled:
-        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress)
+        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     table = tabulate(meas, epochs, meas.config)
@@ -377,6 +411,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     out_bg = np.empty((n, 3))
     out_ba = np.empty((n, 3))
     out_s = np.empty((n, N_STATES))
+    out_nis = np.full((n, len(KIND_NAMES)), np.nan)
+    out_cov = np.empty((n, N_STATES, N_STATES)) if full_cov else None
     k_prev = k_start
     counts = {}
     for i, j in enumerate(epochs):
@@ -388,20 +424,25 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
         filt.update(ups, meas.t[j])
+        if ups:
+            for u, v in zip(ups, kind_nis(*filt.innovation, [u.z.size for u in ups])):
+                out_nis[i, KIND_NAMES.index(u.name)] = v
+        if full_cov:
+            out_cov[i] = filt.P
         x = filt.x
         out_q[i], out_v[i], out_p[i], out_bg[i], out_ba[i] = x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
         out_s[i] = np.sqrt(np.diag(filt.P))
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
-    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts])
+    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov)
 
 
 #: epochs per call of the compiled EKF loop (the progress callback runs between calls)
 EKF_CHUNK = 2000
 
 
-def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
+def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False):
     fc = filt.cfg
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
@@ -411,6 +452,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
     out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
            np.empty((n, N_STATES))]
     counts = np.zeros(len(KIND_NAMES), np.int64)
+    out_nis = np.full((n, len(KIND_NAMES)), np.nan)
+    out_cov = np.empty((n if full_cov else 0, N_STATES, N_STATES))
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
     k_prev = k_start
@@ -420,7 +463,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
         j_bad, _stage = _ekf.ekf_run(
             x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
             tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
-            r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts)
+            r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
+            out_cov[sl] if full_cov else out_cov)
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -430,4 +474,4 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
         if progress is not None:
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
-    return Estimates(meas.t[epochs], *out, [names])
+    return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None)

@@ -299,11 +299,32 @@ def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
                              np.zeros((1, 3)), np.zeros((1, 3)))
 
 
-def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None) -> Result:
+@dataclass
+class ErrorFree:
+    """The part of a run that no seed changes: the reference and the error-free IMU and magnetometer."""
+
+    well_m: object
+    ref: kinematics.Reference
+    ideal: imu.IMUData
+    mag_ideal: np.ndarray
+
+
+def error_free(scn: Scenario) -> ErrorFree:
+    """The reference trajectory, error-free IMU and magnetometer of a scenario (shared by all its seeds)."""
+    well_m = scn.plan.survey_m()
+    ref = kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
+    return ErrorFree(well_m, ref, imu.ideal_imu(ref), imu.ideal_magnetometer(ref, scn.date))
+
+
+def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
+        full_cov=False) -> Result:
     """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
 
     ``filter_options``: keyword arguments for the filter's constructor (e.g.
-    ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`).
+    ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`). ``shared``: the
+    scenario's :func:`error_free` part, computed once for many seeds (the
+    run is the same, bit for bit). ``full_cov``: keep the filter's whole
+    covariance at every epoch (:attr:`mwd.filters.Estimates.cov`).
     """
     if filter_name not in ("ukf", "ekf"):
         raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
@@ -312,10 +333,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     s_sensors, s_aiding = ss.spawn(2)
     timings = {}
     t0 = time.perf_counter()
-    well_m = scn.plan.survey_m()
-    ref = kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
-    ideal = imu.ideal_imu(ref)
-    mag_ideal = imu.ideal_magnetometer(ref, scn.date)
+    shared = error_free(scn) if shared is None else shared
+    well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
@@ -336,7 +355,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     t0 = time.perf_counter()
     filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
-    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress)
+    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est)
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
