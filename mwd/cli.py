@@ -294,7 +294,8 @@ def _cmd_montecarlo(args):
                                            progress=progress, timeout_s=args.timeout)
     except ValueError as exc:
         msg = str(exc)
-        for internal, option in (("scheduler:", "--scheduler:"), ("runs:", "--runs:"), ("first_seed:", "--first-seed:")):
+        for internal, option in (("scheduler:", "--scheduler:"), ("runs:", "--runs:"),
+                                 ("first_seed:", "--first-seed:")):
             if msg.startswith(internal):
                 msg = option + msg[len(internal):]
         raise ValueError(msg) from None

@@ -306,7 +306,7 @@ def check_seeds(runs, first_seed):
 
 
 def _connect(scheduler, timeout_s):
-    from distributed import Client
+    from dask.distributed import Client
 
     try:
         return Client(scheduler, timeout=f"{timeout_s}s")
@@ -315,7 +315,7 @@ def _connect(scheduler, timeout_s):
 
 
 def _local_client(workers):
-    from distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster
 
     env = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     old = {k: os.environ.get(k) for k in env}
@@ -379,7 +379,7 @@ def run_draws(scn, filter_name, seeds, workers=None, scheduler=None, on_result=N
         if todo:
             if client is None:
                 client, cluster = _local_client(workers or os.cpu_count() or 1)
-            from distributed import as_completed
+            from dask.distributed import as_completed
 
             sh = client.scatter(shared, broadcast=True)
             sc = client.scatter(scn, broadcast=True)

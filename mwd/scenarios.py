@@ -287,7 +287,8 @@ class Result:
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
-    """The thesis' initialisation (Table 5-2): self-alignment plus magnetometer heading, position and velocity errors."""
+    """The thesis' initialisation (Table 5-2): self-alignment plus magnetometer heading, position and velocity
+    errors."""
     f = meas_imu.f_b[:k0]
     B = mag[1:k0 + 1]
     C_bn = alignment.magnetic_alignment(f, B, declination)
