@@ -262,6 +262,9 @@ def prepare_folder(out, scn, filter_name, resume=False, option="--out"):
         if done and not resume:
             raise ValueError(f"{option}: {out}: already holds {len(done)} draws of this scenario; "
                              "give --resume to continue it, or another folder")
+        for sub in ("draws", "epochs"):  # parts an interrupted write left half-written
+            for f in (out / sub).glob(".draw_*.tmp"):
+                f.unlink(missing_ok=True)
         return done
     if out.exists() and any(p for p in out.iterdir() if not p.name.startswith(".")):
         raise ValueError(f"{option}: {out}: is not empty and holds no {MANIFEST}; give an empty or new folder")

@@ -103,6 +103,7 @@ def test_a_job_saves_each_draw_and_resumes(tmp_path, short_scenario):
                                          progress=lambda i, n: seen.append((i, n)))
     assert seen == [(1, 3), (2, 3), (3, 3)]
     assert list(draws2.seed) == [4, 5, 6]
+    assert not list((out / "draws").glob(".*.tmp"))  # the half-written part is cleared on resuming
     pd.testing.assert_frame_equal(draws2.drop(columns=list(montecarlo.MACHINE_COLUMNS)).iloc[:2],
                                   draws.drop(columns=list(montecarlo.MACHINE_COLUMNS)), check_exact=True)
     pd.testing.assert_frame_equal(epochs2[epochs2.seed < 6].reset_index(drop=True), epochs, check_exact=True)
