@@ -90,3 +90,434 @@ def save_result_figures(res, out_dir):
         plt.close(fig)
         names.append(str(p))
     return names
+
+
+# --------------------------------------------------------------------------
+# book figures of chapters 3 and 4: wells as drillers draw them, IMU triads,
+# and the survey diagrams
+# --------------------------------------------------------------------------
+
+AXIS_COLORS = {"x": "C0", "y": "C1", "z": "C2"}
+"""One colour per body axis, the same in every IMU figure."""
+
+
+def section_azimuth(plan):
+    """Azimuth of a plan's vertical section (rad): the design bearing, else the closure at TD.
+
+    Parameters
+    ----------
+    plan : mwd.planning.PlannedWell
+
+    Returns
+    -------
+    float
+        Bearing from true north (rad) onto which the vertical section projects.
+    """
+    az = plan.design.get("azimuth")
+    if az is not None:
+        return float(az)
+    end = plan.survey.positions()[-1]
+    return float(np.arctan2(end[1], end[0]))
+
+
+def vertical_section(pos, azimuth):
+    """Vertical-section coordinate of well positions (horizontal displacement along ``azimuth``).
+
+    Parameters
+    ----------
+    pos : array (n, 3)
+        North, East, TVD (any length unit).
+    azimuth : float
+        Section bearing (rad from true north).
+
+    Returns
+    -------
+    array (n,)
+        ``North cos(azimuth) + East sin(azimuth)``, same unit as ``pos``.
+    """
+    pos = np.atleast_2d(np.asarray(pos, dtype=float))
+    return pos[:, 0] * np.cos(azimuth) + pos[:, 1] * np.sin(azimuth)
+
+
+def _boxes_overlap(a, b, pad=1.0):
+    return not (a.x1 + pad <= b.x0 or b.x1 + pad <= a.x0 or a.y1 + pad <= b.y0 or b.y1 + pad <= a.y0)
+
+
+def label_points(ax, xy, labels, path_xy=None, fontsize=8, radii=(10, 18, 28, 40, 55)):
+    """Label points with annotations that overlap neither each other nor the drawn path.
+
+    Each label tries offsets around its point (eight directions at growing
+    distances, in points) and takes the first whose box clears the labels
+    already placed and the path's vertices. Call it after the axes' limits
+    and the figure layout are final.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    xy : array (m, 2)
+        Data coordinates of the points.
+    labels : sequence of str, length m
+    path_xy : array (k, 2), optional
+        Vertices (data coordinates) the labels must not cover.
+
+    Returns
+    -------
+    list of matplotlib.text.Annotation
+    """
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    to_disp = ax.transData.transform
+    path_disp = to_disp(np.asarray(path_xy, dtype=float)) if path_xy is not None else np.empty((0, 2))
+    dirs = [(1, 0), (-1, 0), (1, 1), (-1, 1), (1, -1), (-1, -1), (0, 1), (0, -1)]
+    placed, out = [], []
+    axbox = ax.get_window_extent(renderer)
+    for (x, y), text in zip(np.asarray(xy, dtype=float), labels):
+        best = None
+        for r in radii:
+            for dx, dy in dirs:
+                n = np.hypot(dx, dy)
+                off = (r * dx / n, r * dy / n)
+                ann = ax.annotate(text, (x, y), xytext=off, textcoords="offset points", fontsize=fontsize,
+                                  ha="left" if dx > 0 else ("right" if dx < 0 else "center"),
+                                  va="bottom" if dy > 0 else ("top" if dy < 0 else "center"),
+                                  arrowprops=dict(arrowstyle="-", color="0.5", lw=0.5, shrinkA=0, shrinkB=2))
+                box = ann.get_window_extent(renderer)
+                inside = (box.x0 >= axbox.x0 and box.x1 <= axbox.x1 and box.y0 >= axbox.y0 and box.y1 <= axbox.y1)
+                hits_path = np.any((path_disp[:, 0] > box.x0 - 1) & (path_disp[:, 0] < box.x1 + 1)
+                                   & (path_disp[:, 1] > box.y0 - 1) & (path_disp[:, 1] < box.y1 + 1))
+                clear = inside and not hits_path and not any(_boxes_overlap(box, p) for p in placed)
+                if clear:
+                    best = (ann, box)
+                    break
+                ann.remove()
+            if best is not None:
+                break
+        if best is None:  # nowhere clear: the farthest right-hand offset, still clear of the other labels
+            for r in radii[::-1]:
+                ann = ax.annotate(text, (x, y), xytext=(r, 0), textcoords="offset points", fontsize=fontsize,
+                                  va="center", arrowprops=dict(arrowstyle="-", color="0.5", lw=0.5))
+                box = ann.get_window_extent(renderer)
+                if not any(_boxes_overlap(box, p) for p in placed):
+                    break
+                ann.remove()
+            best = (ann, box)
+        placed.append(best[1])
+        out.append(best[0])
+    return out
+
+
+def well_figure(plans, stations=None, n=600):
+    """Wells as drillers draw them: plan view (East, North) over vertical section (VS, TVD).
+
+    Both views are to equal scale; the key points (KOP, EOB, DOP, EOD, TD)
+    are marked and labelled without overlap.
+
+    Parameters
+    ----------
+    plans : dict
+        Title -> :class:`mwd.planning.PlannedWell`.
+    stations : float, optional
+        Mark survey stations this far apart in MD (plan units), from the surface, and TD.
+    n : int
+        Points drawn along each path.
+
+    Returns
+    -------
+    matplotlib Figure
+        For one plan, ``fig.axes[0]`` is the plan view and ``fig.axes[1]`` the
+        section; for ``k`` plans, ``fig.axes[i]`` and ``fig.axes[k + i]`` are
+        those of the i-th. The path is the line labelled ``"path"``.
+    """
+    import matplotlib.pyplot as plt
+
+    k = len(plans)
+    if k == 1:
+        fig, axs = plt.subplots(1, 2, figsize=(10, 4.6), squeeze=False)
+        pairs = [(axs[0, 0], axs[0, 1])]
+    else:
+        fig, axs = plt.subplots(2, k, figsize=(2.9 * k, 8.6), squeeze=False, height_ratios=(1, 1.6))
+        pairs = [(axs[0, i], axs[1, i]) for i in range(k)]
+    drawn = []
+    for (ax_p, ax_s), (title, plan) in zip(pairs, plans.items()):
+        unit = plan.units
+        md = np.linspace(0.0, plan.td, n)
+        _, _, pos, _ = plan.at(md)
+        az = section_azimuth(plan)
+        vs = vertical_section(pos, az)
+        pts = plan.point_table()
+        pts_vs = vertical_section(pts[["North", "East", "TVD"]].to_numpy(), az)
+        ax_p.plot(pos[:, 1], pos[:, 0], lw=1.6, label="path")
+        ax_p.plot(pts.East, pts.North, "ko", ms=3.5, label="key points")
+        ax_s.plot(vs, pos[:, 2], lw=1.6, label="path")
+        ax_s.plot(pts_vs, pts.TVD, "ko", ms=3.5, label="key points")
+        if stations:
+            smd = np.append(np.arange(0.0, plan.td, stations), plan.td)
+            _, _, spos, _ = plan.at(smd)
+            for ax, x, y in ((ax_p, spos[:, 1], spos[:, 0]), (ax_s, vertical_section(spos, az), spos[:, 2])):
+                ax.plot(x, y, "o", mfc="none", mec="0.35", ms=3.5, mew=0.7, label=f"stations every {stations:g} {unit}")
+        ax_p.plot(0, 0, "k^", ms=5, label="wellhead")
+        ax_p.set_xlabel(f"East ({unit})")
+        ax_p.set_ylabel(f"North ({unit})")
+        ax_s.set_xlabel(f"vertical section along {np.degrees(az) % 360:.1f}° ({unit})")
+        ax_s.set_ylabel(f"TVD ({unit})")
+        ax_p.set_title(title, fontsize=9)
+        for ax, (x, y) in ((ax_p, (pos[:, 1], pos[:, 0])), (ax_s, (vs, pos[:, 2]))):
+            span = max(np.ptp(x), np.ptp(y), 1.0)
+            cx, cy = 0.5 * (x.max() + x.min()), 0.5 * (y.max() + y.min())
+            half_x = 0.5 * max(np.ptp(x), 0.12 * span) + 0.18 * span
+            half_y = 0.5 * max(np.ptp(y), 0.12 * span) + 0.08 * span
+            ax.set_xlim(cx - half_x, cx + half_x)
+            ax.set_ylim(cy - half_y, cy + half_y)
+            ax.set_aspect("equal", adjustable="box")
+            ax.grid(alpha=0.3)
+        ax_s.invert_yaxis()
+        drawn.append((ax_p, ax_s, pts, pts_vs, pos, vs))
+    fig.tight_layout()
+    for ax_p, ax_s, pts, pts_vs, pos, vs in drawn:
+        label_points(ax_p, np.column_stack([pts.East, pts.North]), list(pts.index), np.column_stack([pos[:, 1], pos[:, 0]]))
+        label_points(ax_s, np.column_stack([pts_vs, pts.TVD]), list(pts.index), np.column_stack([vs, pos[:, 2]]))
+    handles, names = pairs[0][0].get_legend_handles_labels()
+    keep = [i for i, nm in enumerate(names) if nm != "path"]
+    pairs[0][1].legend([handles[i] for i in keep], [names[i] for i in keep], fontsize=7, loc="lower left")
+    return fig
+
+
+def imu_figure(columns, gyro_label="angular rate (deg/s)", accel_label="specific force (m/s$^2$)",
+               gyro_scale=180.0 / np.pi, accel_scale=1.0, time_label="time (h)", time_scale=1.0 / HOUR):
+    """Gyro and accelerometer triads as small multiples: one panel per axis, x/y/z legends.
+
+    Parameters
+    ----------
+    columns : dict
+        Title -> ``(t, omega, f)``: time (s) shape (n,), angular rate (rad/s)
+        shape (n, 3), specific force (m/s^2) shape (n, 3), body axes.
+        One entry gives a 3 x 2 grid (rows x, y, z; gyro left, accelerometer
+        right); several give 6 rows (gyro x, y, z, then accelerometer) and
+        one column per entry.
+    gyro_label, accel_label : str
+        Axis labels of the gyro and accelerometer panels (with units).
+    gyro_scale, accel_scale : float
+        Factors from rad/s and m/s^2 to the plotted units.
+    time_label : str
+    time_scale : float
+        Factor from seconds to the plotted time unit.
+
+    Returns
+    -------
+    matplotlib Figure
+        Every panel holds one line, labelled with its axis name.
+    """
+    import matplotlib.pyplot as plt
+
+    k = len(columns)
+    if k == 1:
+        fig, axs = plt.subplots(3, 2, figsize=(10, 6.2), sharex=True, squeeze=False)
+        cells = {(0, "g", j): axs[j, 0] for j in range(3)} | {(0, "a", j): axs[j, 1] for j in range(3)}
+    else:
+        fig, axs = plt.subplots(6, k, figsize=(3.7 * k, 10), sharex="col", squeeze=False)
+        cells = {(c, s, j): axs[j + (3 if s == "a" else 0), c] for c in range(k) for s in "ga" for j in range(3)}
+    for c, (title, (t, w, f)) in enumerate(columns.items()):
+        tt = np.asarray(t) * time_scale
+        for j, name in enumerate("xyz"):
+            for s, data, scale, lab in (("g", w, gyro_scale, gyro_label), ("a", f, accel_scale, accel_label)):
+                ax = cells[(c, s, j)]
+                ax.plot(tt, np.asarray(data)[:, j] * scale, lw=0.5, color=AXIS_COLORS[name],
+                        label=f"{name} {'gyro' if s == 'g' else 'accelerometer'}")
+                ax.legend(loc="upper right", fontsize=7, handlelength=1.2)
+                ax.grid(alpha=0.3)
+                if c == 0:
+                    ax.set_ylabel(lab, fontsize=8)
+        top = cells[(c, "g", 0)] if k > 1 else None
+        if top is not None:
+            top.set_title(title, fontsize=9)
+        for ax in (axs[-1, c] if k > 1 else axs[-1, 0], axs[-1, c] if k > 1 else axs[-1, 1]):
+            ax.set_xlabel(time_label)
+    if k == 1:
+        fig.suptitle(next(iter(columns)), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def diagram_min_curvature(beta_deg=50.0, inc1_deg=20.0, course_length=1.0):
+    """The minimum-curvature course: arc, tangent legs, dogleg and ratio factor (thesis eqs. 3.1-3.4).
+
+    Drawn in the vertical plane of a pure build (horizontal displacement
+    right, TVD down): two stations ``course_length`` apart along a circular
+    arc of dogleg ``beta``, the station directions ``t1`` and ``t2``, the two
+    tangent legs (each ``R tan(beta/2)`` long) meeting at the corner, the
+    radii to the centre enclosing ``beta``, and the chord.
+
+    Parameters
+    ----------
+    beta_deg : float
+        Dogleg (deg), in (0, 180).
+    inc1_deg : float
+        Inclination at the upper station (deg).
+    course_length : float
+        Course length (arc length) between the stations (any unit).
+
+    Returns
+    -------
+    matplotlib Figure
+        Lines labelled ``"arc"``, ``"tangent legs"``, ``"chord"``, ``"radii"``;
+        ``fig.mwd_stations`` holds the stations, array (2, 2) of
+        (horizontal, TVD).
+    """
+    import matplotlib.pyplot as plt
+
+    if not 0.0 < beta_deg < 180.0:
+        raise ValueError(f"diagram_min_curvature: beta_deg must lie in (0, 180), got {beta_deg}")
+    beta = np.radians(beta_deg)
+    i1 = np.radians(inc1_deg)
+    R = course_length / beta
+    t1 = np.array([np.sin(i1), np.cos(i1)])  # (horizontal, TVD down)
+    nrm = np.array([np.cos(i1), -np.sin(i1)])  # toward the centre of a build
+    p1 = np.zeros(2)
+    centre = p1 + R * nrm
+    ang = np.linspace(0.0, beta, 400)
+    arc = centre - R * (np.outer(np.cos(ang), nrm) - np.outer(np.sin(ang), t1))
+    p2 = arc[-1]
+    t2 = np.array([np.sin(i1 + beta), np.cos(i1 + beta)])
+    corner = p1 + R * np.tan(beta / 2) * t1
+    rf = 2.0 / beta * np.tan(beta / 2)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    ax.plot(arc[:, 0], arc[:, 1], lw=2.2, color="C0", label="arc")
+    ax.plot(*np.array([p1, corner, p2]).T, "--", color="C1", lw=1.3, label="tangent legs")
+    ax.plot(*np.array([p1, p2]).T, ":", color="0.35", lw=1.2, label="chord")
+    ax.plot(*np.array([p1, centre, p2]).T, "-", color="0.65", lw=0.9, label="radii")
+    ax.plot(*np.array([p1, p2]).T, "ko", ms=5)
+    ax.plot(*centre, "k+", ms=8)
+    sc = 0.28 * course_length
+    for p, t, name in ((p1, t1, "$t_1$"), (p2, t2, "$t_2$")):
+        ax.annotate("", p + sc * t, p, arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
+        ax.text(*(p + 1.15 * sc * t), name, fontsize=11, ha="center", va="center")
+    ext = corner + 0.45 * course_length * t1  # t1 carried on past the corner: beta is the turn from it to t2
+    ax.plot(*np.array([corner, ext]).T, "-", color="C1", lw=0.6, alpha=0.6)
+    a0 = np.arctan2(t1[1], t1[0])  # data-coordinate angle of t1; t2 is at a0 - beta
+    rr = 0.3 * course_length
+    ww = np.linspace(a0 - beta, a0, 60)
+    ax.plot(corner[0] + rr * np.cos(ww), corner[1] + rr * np.sin(ww), color="C3", lw=1)
+    ax.text(corner[0] + 1.2 * rr * np.cos(a0 - beta / 2), corner[1] + 1.2 * rr * np.sin(a0 - beta / 2),
+            r"$\beta$", color="C3", fontsize=12, ha="center", va="center")
+    c0 = np.arctan2(p1[1] - centre[1], p1[0] - centre[0])  # angle of the radius to station 1; station 2 at c0 - beta
+    cc = np.linspace(c0 - beta, c0, 60)
+    ax.plot(centre[0] + 0.22 * R * np.cos(cc), centre[1] + 0.22 * R * np.sin(cc), color="C3", lw=1)
+    ax.text(centre[0] + 0.3 * R * np.cos(c0 - beta / 2), centre[1] + 0.3 * R * np.sin(c0 - beta / 2),
+            r"$\beta$", color="C3", fontsize=12, ha="center", va="center")
+    mid_r = 0.5 * (p1 + centre)
+    ax.annotate(r"$R = \Delta MD/\beta$", mid_r, xytext=(0, 6), textcoords="offset points", fontsize=9,
+                ha="center", va="bottom")
+    ax.annotate("station 1", p1, xytext=(-6, 0), textcoords="offset points", ha="right", va="center", fontsize=9)
+    ax.annotate("station 2", p2, xytext=(0, -8), textcoords="offset points", ha="center", va="top", fontsize=9)
+    ax.set_title(f"$\\beta$ = {beta_deg:g}°:  RF = $\\frac{{2}}{{\\beta}}\\tan\\frac{{\\beta}}{{2}}$ = "
+                 f"(tangent legs) / (arc) = {rf:.4f}", fontsize=10)
+    allp = np.vstack([arc, [corner, ext, centre]])
+    pad = 0.25 * course_length
+    ax.set_xlim(allp[:, 0].min() - 1.6 * pad, allp[:, 0].max() + pad)
+    ax.set_ylim(allp[:, 1].min() - pad, allp[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.invert_yaxis()
+    ax.set_xlabel("horizontal displacement (course lengths)")
+    ax.set_ylabel("TVD (course lengths)")
+    ax.legend(loc="lower left", fontsize=8)
+    ax.grid(alpha=0.25)
+    fig.tight_layout()
+    fig.mwd_stations = np.array([p1, p2])
+    return fig
+
+
+def diagram_well_types(kop_tvd=(300.0, 300.0, 1200.0), target_tvd=2000.0, reach=600.0, dls_deg=3.0,
+                       final_inclination_deg=15.0, drop_end_tvd=1700.0):
+    """The Type 1, 2 and 3 constructions in the vertical plane (thesis Figs. 3-8, 3-9, §3.3.2).
+
+    Type 1 builds on a circle of radius ``R1`` from the KOP and holds along the
+    tangent from that circle to the target; Type 2 builds, holds along the
+    inner tangent of the build and drop circles, drops to the final
+    inclination and holds to the target; Type 3 kicks off deep and reaches the
+    target on one arc. The wells are designed by :mod:`mwd.planning`; circle
+    centres, radii and the hold inclination are drawn from its results.
+
+    Parameters
+    ----------
+    kop_tvd : tuple of 3 float
+        KOP depth of Types 1, 2, 3 (m).
+    target_tvd, reach : float
+        Target TVD and horizontal displacement (m), the same for all three.
+    dls_deg : float
+        Build and drop rate of Types 1 and 2 (deg/30 m).
+    final_inclination_deg, drop_end_tvd : float
+        Type 2's final inclination (deg) and the TVD where its drop ends (m).
+
+    Returns
+    -------
+    matplotlib Figure
+        One panel per type; ``fig.mwd_plans`` holds the three PlannedWell objects
+        and ``fig.mwd_centres`` the drawn circle centres (list of arrays (2,) of
+        (section, TVD) per type).
+    """
+    import matplotlib.pyplot as plt
+
+    from . import planning
+
+    R = planning.radius_from_dls(dls_deg)
+    plans = [
+        planning.design_build_hold(kop_tvd[0], target_tvd, reach, 0.0, R),
+        planning.design_build_hold_drop(kop_tvd[1], target_tvd, reach, 0.0, R, R, np.radians(final_inclination_deg),
+                                        drop_end_tvd=drop_end_tvd),
+        planning.design_deep_build(kop_tvd[2], target_tvd, reach, 0.0),
+    ]
+    titles = ("Type 1: build and hold", "Type 2: build, hold, drop (S)", "Type 3: deep kick-off")
+    fig, axs = plt.subplots(1, 3, figsize=(11, 5.0), sharey=True)
+    centres_all = []
+    drawn = []
+    for ax, plan, title in zip(axs, plans, titles):
+        md = np.linspace(0.0, plan.td, 600)
+        _, _, pos, _ = plan.at(md)
+        vs = pos[:, 0]
+        ax.plot(vs, pos[:, 2], lw=2, color="C0", label="well path")
+        pts = plan.point_table()
+        centres = []
+        avoid = list(np.column_stack([vs, pos[:, 2]]))
+        for sec in plan.sections:
+            if sec.kind not in ("build", "drop"):
+                continue
+            inc0, _, p0, _ = plan.at(np.array([sec.md_start]))
+            r = sec.radius
+            side = 1.0 if sec.kind == "build" else -1.0
+            # centre: from the arc's start, a radius along the normal toward which it curves
+            c = np.array([p0[0, 0] + side * r * np.cos(inc0[0]), p0[0, 2] - side * r * np.sin(inc0[0])])
+            centres.append(c)
+            _, _, p_end, _ = plan.at(np.array([sec.md_end]))
+            ax.plot([c[0], p0[0, 0], c[0], p_end[0, 0]], [c[1], p0[0, 2], c[1], p_end[0, 2]], color="0.6",
+                    lw=0.8, label="radius")
+            circ = np.linspace(0.0, 2 * np.pi, 200)
+            ax.plot(c[0] + r * np.cos(circ), c[1] + r * np.sin(circ), ":", color="0.6", lw=0.8,
+                    label="build/drop circle")
+            ax.plot(*c, "+", color="0.4", ms=7)
+            ax.text(c[0], c[1], f"  R = {r:.0f} m", fontsize=7, color="0.35",
+                    va="bottom" if sec.kind == "build" else "top")
+            for q in (p0[0], p_end[0]):
+                avoid.extend(np.linspace([c[0], c[1]], [q[0], q[2]], 40))
+        centres_all.append(centres)
+        ax.plot(pts.North, pts.TVD, "ko", ms=4, label="key points")
+        ax.plot(reach, target_tvd, marker="*", color="C3", ms=11, ls="none", label="target")
+        hold = plan.design.get("hold_inclination", plan.design.get("final_inclination"))
+        ax.set_title(f"{title}\n" + (f"hold {np.degrees(hold):.1f}°" if "hold_inclination" in plan.design
+                                     else f"arc to {np.degrees(hold):.1f}°"), fontsize=9)
+        ax.set_xlim(-700, 1500)
+        ax.set_ylim(-100, target_tvd + 150)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("horizontal displacement (m)")
+        ax.grid(alpha=0.25)
+        drawn.append((ax, pts, np.array(avoid)))
+    axs[0].invert_yaxis()
+    axs[0].set_ylabel("TVD (m)")
+    handles, names = axs[1].get_legend_handles_labels()
+    uniq = dict(zip(names, handles))
+    fig.legend(uniq.values(), uniq.keys(), fontsize=8, loc="lower center", ncol=len(uniq))
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    for ax, pts, avoid in drawn:
+        label_points(ax, np.column_stack([pts.North, pts.TVD]), list(pts.index), avoid)
+    fig.mwd_plans = plans
+    fig.mwd_centres = centres_all
+    return fig
