@@ -274,7 +274,8 @@ def well_figure(plans, stations=None, n=600):
         drawn.append((ax_p, ax_s, pts, pts_vs, pos, vs))
     fig.tight_layout()
     for ax_p, ax_s, pts, pts_vs, pos, vs in drawn:
-        label_points(ax_p, np.column_stack([pts.East, pts.North]), list(pts.index), np.column_stack([pos[:, 1], pos[:, 0]]))
+        label_points(ax_p, np.column_stack([pts.East, pts.North]), list(pts.index),
+                     np.column_stack([pos[:, 1], pos[:, 0]]))
         label_points(ax_s, np.column_stack([pts_vs, pts.TVD]), list(pts.index), np.column_stack([vs, pos[:, 2]]))
     handles, names = pairs[0][0].get_legend_handles_labels()
     keep = [i for i, nm in enumerate(names) if nm != "path"]
