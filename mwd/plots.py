@@ -90,3 +90,234 @@ def save_result_figures(res, out_dir):
         plt.close(fig)
         names.append(str(p))
     return names
+
+
+# --------------------------------------------------------------------------
+# schematic diagrams for the book (drawn from sensor readings or angles)
+# --------------------------------------------------------------------------
+
+def _clockwise_angle(ref, vec, axis):
+    """Angle (rad, [0, 2 pi)) from ``ref`` to ``vec`` clockwise when looking along ``axis``.
+
+    All three are 3-vectors; ``ref`` and ``vec`` are first projected onto the
+    plane normal to ``axis``. Clockwise looking along ``axis`` is the positive
+    sense of the rotation about ``axis`` (right-hand rule).
+    """
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    ref = np.asarray(ref, dtype=float) - np.dot(ref, axis) * axis
+    vec = np.asarray(vec, dtype=float) - np.dot(vec, axis) * axis
+    return float(np.mod(np.arctan2(np.dot(np.cross(ref, vec), axis), np.dot(ref, vec)), 2 * np.pi))
+
+
+def diagram_toolface(f_b, B_b):
+    """The tool's cross-section looking down the hole, and a side view, from one survey reading.
+
+    The cross-section is the driller's view: looking down the hole, the high
+    side at 12 o'clock and the right side at 3 o'clock. It draws the tool mark
+    (body ``z``) at the gravity toolface, clockwise from the high side, the
+    body ``x`` axis 90 deg further on, and the projection of magnetic north
+    with the magnetic toolface (tool mark clockwise from that projection).
+    All directions are found geometrically from the readings: the high side
+    is the part of the specific force (up, at rest) normal to the tool axis,
+    magnetic north the horizontal part of the field. In a vertical hole
+    (no transverse specific force) the high side does not exist and magnetic
+    north is put at 12 o'clock instead. The side view shows the tool in the
+    vertical plane through the hole, with inclination, gravity and high side.
+
+    Parameters
+    ----------
+    f_b : array, shape (3,)
+        Specific force in body axes (m/s^2), ``+g`` upward at rest.
+    B_b : array, shape (3,)
+        Magnetic flux density in body axes (nT).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes: ``axes[0]`` the cross-section, ``axes[1]`` the side view.
+        The arrows of the cross-section are annotations with gids
+        ``"high-side"``, ``"tool-mark"`` (body ``z``), ``"body-x"`` and
+        ``"magnetic-north"``, their heads at ``xy`` and tails at the centre;
+        the figure's attribute ``toolface`` holds the drawn angles (rad),
+        ``{"gravity": ..., "magnetic": ...}`` (gravity ``nan`` when vertical).
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Arc, Circle
+
+    f_b = np.asarray(f_b, dtype=float)
+    B_b = np.asarray(B_b, dtype=float)
+    if f_b.shape != (3,) or B_b.shape != (3,):
+        raise ValueError(f"diagram_toolface: f_b and B_b must have shape (3,), got {f_b.shape} and {B_b.shape}")
+    y_b, z_b, x_b = np.eye(3)[1], np.eye(3)[2], np.eye(3)[0]
+    up = f_b / np.linalg.norm(f_b)
+    b_h = B_b - np.dot(B_b, up) * up  # horizontal part of the field: magnetic north
+    trans = f_b - np.dot(f_b, y_b) * y_b
+    vertical = np.linalg.norm(trans) <= 1e-12 * np.linalg.norm(f_b)
+    ref = b_h if vertical else trans  # what sits at 12 o'clock
+    north_angle = _clockwise_angle(ref, b_h, y_b)
+    mark_angle = _clockwise_angle(ref, z_b, y_b)
+    gtf = np.nan if vertical else mark_angle
+    mtf = float(np.mod(mark_angle - north_angle, 2 * np.pi))
+    inc = float(np.arctan2(np.linalg.norm(trans), -np.dot(f_b, y_b)))
+
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.8), gridspec_kw={"width_ratios": [1.15, 1]})
+    ax.add_patch(Circle((0, 0), 1.0, fc="0.93", ec="0.3", lw=1.5))
+    ax.add_patch(Circle((0, 0), 0.35, fc="white", ec="0.5", lw=1))
+
+    def arrow(angle, length, color, gid, label, lw=2.0, ls="-"):
+        head = (length * np.sin(angle), length * np.cos(angle))  # clockwise from 12 o'clock
+        ann = ax.annotate("", xy=head, xytext=(0.0, 0.0),
+                          arrowprops={"arrowstyle": "-|>", "color": color, "lw": lw, "ls": ls,
+                                      "shrinkA": 0, "shrinkB": 0})
+        ann.set_gid(gid)
+        ax.plot([], [], color=color, lw=lw, ls=ls, label=label)
+        return head
+
+    if not vertical:
+        arrow(0.0, 1.25, "0.35", "high-side", "high side (from gravity)", lw=1.5, ls="--")
+        ax.text(0.0, 1.33, "high side", ha="center", va="bottom", fontsize=9)
+        ax.text(1.1, 0.0, "right\nside", ha="left", va="center", fontsize=8, color="0.35")
+        ax.text(-1.1, 0.0, "left\nside", ha="right", va="center", fontsize=8, color="0.35")
+        ax.text(0.0, -1.1, "low side", ha="center", va="top", fontsize=8, color="0.35")
+    arrow(north_angle, 1.15, "C2", "magnetic-north", "magnetic north (projected)", lw=1.5, ls=":")
+    arrow(mark_angle, 0.95, "C3", "tool-mark", "tool mark, body z")
+    arrow(mark_angle + np.pi / 2, 0.7, "C0", "body-x", "body x", lw=1.5)
+    ax.plot([0], [0], marker="o", ms=5, mfc="white", mec="k", ls="none", label="body y (into the page)")
+    ax.plot([0], [0], marker="x", ms=4, color="k", ls="none")
+
+    def arc(start, sweep, radius, color, text):
+        # matplotlib arcs run counter-clockwise from +x; ours run clockwise from 12 o'clock
+        t1, t2 = 90.0 - np.degrees(start + sweep), 90.0 - np.degrees(start)
+        ax.add_patch(Arc((0, 0), 2 * radius, 2 * radius, theta1=t1, theta2=t2, color=color, lw=1.3))
+        mid = start + sweep / 2
+        ax.text(1.08 * radius * np.sin(mid), 1.08 * radius * np.cos(mid), text, color=color, fontsize=9,
+                ha="left" if np.sin(mid) >= 0 else "right", va="bottom" if np.cos(mid) >= 0 else "top")
+
+    if not vertical:
+        arc(0.0, gtf, 0.5, "C3", f"gravity toolface {np.degrees(gtf):.0f}°")
+    arc(north_angle, mtf, 0.8, "C2", f"magnetic toolface {np.degrees(mtf):.0f}°")
+    ax.set_xlim(-1.75, 1.75)
+    ax.set_ylim(-2.35, 1.6)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.set_title("cross-section, looking down the hole", fontsize=10)
+    ax.legend(loc="lower center", ncol=2, fontsize=8, frameon=False)
+
+    # side view: the vertical plane through the hole, horizontal to the right, down the page
+    t_side = np.array([np.sin(inc), -np.cos(inc)])
+    h_side = np.array([np.cos(inc), np.sin(inc)])
+    L = 1.6
+    ax2.plot([0, L * t_side[0]], [0, L * t_side[1]], color="0.55", lw=14, solid_capstyle="butt",
+             label="tool (collar)")
+    ax2.plot([0, 0], [0.2, -1.9], color="0.3", lw=1, ls="--", label="vertical")
+    ax2.annotate("", xy=tuple(1.9 * t_side), xytext=(0, 0),
+                 arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5})
+    ax2.text(*(1.95 * t_side), " body y, to the bit", fontsize=8, va="top")
+    mid = 0.8 * t_side
+    ax2.annotate("", xy=tuple(mid + 0.7 * h_side), xytext=tuple(mid),
+                 arrowprops={"arrowstyle": "-|>", "color": "0.35", "lw": 1.5, "ls": "--"})
+    ax2.text(*(mid + 0.75 * h_side), "high side", fontsize=9, ha="left", va="bottom")
+    ax2.annotate("", xy=(1.9, -0.9), xytext=(1.9, -0.1),
+                 arrowprops={"arrowstyle": "-|>", "color": "C1", "lw": 1.5})
+    ax2.text(1.95, -0.5, "gravity", color="C1", fontsize=9, va="center")
+    ax2.plot([], [], color="C1", lw=1.5, label="gravity (down)")
+    ax2.add_patch(Arc((0, 0), 1.6, 1.6, theta1=-90.0, theta2=-90.0 + np.degrees(inc), color="C4", lw=1.3))
+    ax2.text(-0.05, -0.85, f"inclination {np.degrees(inc):.0f}°", color="C4", fontsize=9, ha="right",
+             va="top")
+    ax2.set_xlim(-0.6, 2.6)
+    ax2.set_ylim(-2.8, 0.6)
+    ax2.set_aspect("equal")
+    ax2.axis("off")
+    ax2.set_title("side view, vertical plane through the hole", fontsize=10)
+    ax2.legend(loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.toolface = {"gravity": gtf, "magnetic": mtf}
+    fig.tight_layout()
+    return fig
+
+
+def diagram_frames(inc, azi, tf):
+    """The navigation frame (ENU), the well frame (North, East, TVD) and the tool's body axes.
+
+    A 3-D sketch, in orthographic projection, of the tool at inclination
+    ``inc``, azimuth ``azi`` and gravity toolface ``tf`` (rad), with the arcs
+    of the three angles: inclination from vertical-down to the tool axis,
+    azimuth clockwise from north to the tool axis' horizontal projection,
+    toolface from the high side to body ``z`` about the tool axis. The body
+    axes are built from the well-frame vectors of thesis eq. 3.9 (tangent
+    ``t``, high side ``h``, right side ``r``): ``y = t``,
+    ``z = cos T h + sin T r``, ``x = cos T r - sin T h``.
+
+    Parameters
+    ----------
+    inc, azi, tf : float
+        Inclination, azimuth and gravity toolface (rad); ``inc`` in (0, pi/2].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One 3-D axes whose plot coordinates are East, North, Up. The body axes
+        are lines with gids ``"body-x"``, ``"body-y"``, ``"body-z"`` from the
+        origin to the unit axis (scaled by 1.2); the high side is ``"high-side"``.
+    """
+    import matplotlib.pyplot as plt
+
+    if not 0.0 < inc <= np.pi / 2:
+        raise ValueError(f"diagram_frames: inc must be in (0, pi/2] rad for the sketch, got {inc}")
+    si, ci, sa, ca = np.sin(inc), np.cos(inc), np.sin(azi), np.cos(azi)
+    # eq. 3.9 in NEV, then (E, N, U) = (NEV[1], NEV[0], -NEV[2])
+    t_nev = np.array([si * ca, si * sa, ci])
+    h_nev = np.array([ci * ca, ci * sa, -si])
+    r_nev = np.array([-sa, ca, 0.0])
+
+    def enu(v):
+        return np.array([v[1], v[0], -v[2]])
+
+    t, h, r = enu(t_nev), enu(h_nev), enu(r_nev)
+    z = np.cos(tf) * h + np.sin(tf) * r
+    x = np.cos(tf) * r - np.sin(tf) * h
+
+    fig = plt.figure(figsize=(7.5, 6.5))
+    ax = fig.add_subplot(projection="3d", proj_type="ortho")
+    L = 1.5
+    for vec, name, style in (((1, 0, 0), "East", "-"), ((0, 1, 0), "North", "-"), ((0, 0, 1), "Up", "-")):
+        v = L * np.array(vec, dtype=float)
+        ax.plot([0, v[0]], [0, v[1]], [0, v[2]], color="0.2", lw=1.5, ls=style)
+        ax.text(*(1.07 * v), f"{name}", color="0.2", fontsize=9)
+    ax.plot([], [], color="0.2", lw=1.5, label="navigation frame n: East, North, Up")
+    ax.plot([0, 0], [0, 0], [0, -L], color="C1", lw=1.5, ls="--")
+    ax.text(0, 0, -1.07 * L, "TVD (down)", color="C1", fontsize=9)
+    ax.plot([], [], color="C1", lw=1.5, ls="--", label="well frame w: North, East, TVD (down)")
+    S = 1.2
+    for vec, name, color in ((x, "x", "C0"), (t, "y", "C3"), (z, "z", "C2")):
+        line, = ax.plot([0, S * vec[0]], [0, S * vec[1]], [0, S * vec[2]], color=color, lw=2.5,
+                        label=f"body {name}" + (" (tool axis, to the bit)" if name == "y" else ""))
+        line.set_gid(f"body-{name}")
+        ax.text(*(1.1 * S * vec), f"{name}$_b$", color=color, fontsize=11)
+    hs, = ax.plot([0, 0.8 * h[0]], [0, 0.8 * h[1]], [0, 0.8 * h[2]], color="0.45", lw=1.2, ls=":",
+                  label="high side h")
+    hs.set_gid("high-side")
+    # horizontal projection of the tool axis, and the angle arcs
+    p = np.array([t[0], t[1], 0.0]) / np.hypot(t[0], t[1])
+    ax.plot([0, S * p[0]], [0, S * p[1]], [0, 0], color="C4", lw=1, ls="--")
+    ax.plot([S * p[0], S * t[0]], [S * p[1], S * t[1]], [0, S * t[2]], color="C4", lw=0.8, ls=":")
+    s = np.linspace(0.0, 1.0, 40)
+    a_arc = np.array([[np.sin(azi * u), np.cos(azi * u), 0.0] for u in s]) * 0.6  # north towards the hole
+    ax.plot(*a_arc.T, color="C4", lw=1.5, label="azimuth A (from North, clockwise)")
+    ax.text(*(0.68 * np.array([np.sin(azi / 2), np.cos(azi / 2), 0.0])), "A", color="C4", fontsize=11)
+    i_arc = np.array([np.sin(inc * u) * p + np.array([0, 0, -np.cos(inc * u)]) for u in s]) * 0.8
+    ax.plot(*i_arc.T, color="C5", lw=1.5, label="inclination I (from down)")
+    mid = np.sin(inc / 2) * p + np.array([0, 0, -np.cos(inc / 2)])
+    ax.text(*(0.9 * mid), "I", color="C5", fontsize=11)
+    c = 0.75 * S * t  # toolface arc about the tool axis, from h to z
+    tf_arc = np.array([c + 0.35 * (np.cos(tf * u) * h + np.sin(tf * u) * r) for u in s])
+    ax.plot(*tf_arc.T, color="C6", lw=1.5, label="toolface T (high side to z, about y)")
+    ax.text(*(c + 0.42 * (np.cos(tf / 2) * h + np.sin(tf / 2) * r)), "T", color="C6", fontsize=11)
+    ax.set_xlim(-1.2, 1.2)
+    ax.set_ylim(-1.2, 1.2)
+    ax.set_zlim(-1.5, 1.2)
+    ax.set_box_aspect((1, 1, 1.125))
+    ax.set_axis_off()
+    ax.view_init(elev=18, azim=-62)
+    ax.legend(loc="upper left", fontsize=8, frameon=False, bbox_to_anchor=(-0.05, 1.0))
+    fig.tight_layout()
+    return fig
