@@ -7,7 +7,8 @@ parts:
   - caption: Chapters
     chapters:
       - file: book/ch01_mwd_surveying
-      - file: book/ch02_strapdown_ins
+      - file: book/ch02_1_frames_and_attitude
+      - file: book/ch02_2_strapdown_mechanization
       - file: book/ch03_1_survey_calculations
       - file: book/ch03_2_trajectory_and_imu
       - file: book/ch04_sensor_errors

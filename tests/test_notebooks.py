@@ -158,4 +158,4 @@ def test_the_built_book_loads_mathjax_from_itself():
             target = (page.parent / src.split("?")[0]).resolve()
             assert target.is_file(), f"{page.relative_to(html)}: {src} is not in the build"
             loaded[page.name] = src
-    assert "ch02_strapdown_ins.html" in loaded, "chapter 2 (equations) loads no MathJax"
+    assert "ch02_1_frames_and_attitude.html" in loaded, "chapter 2 (equations) loads no MathJax"
