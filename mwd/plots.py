@@ -185,17 +185,17 @@ def diagram_toolface(f_b, B_b):
     ax.plot([0], [0], marker="o", ms=5, mfc="white", mec="k", ls="none", label="body y (into the page)")
     ax.plot([0], [0], marker="x", ms=4, color="k", ls="none")
 
-    def arc(start, sweep, radius, color, text):
+    def arc(start, sweep, radius, color, text, text_radius):
         # matplotlib arcs run counter-clockwise from +x; ours run clockwise from 12 o'clock
         t1, t2 = 90.0 - np.degrees(start + sweep), 90.0 - np.degrees(start)
         ax.add_patch(Arc((0, 0), 2 * radius, 2 * radius, theta1=t1, theta2=t2, color=color, lw=1.3))
         mid = start + sweep / 2
-        ax.text(1.08 * radius * np.sin(mid), 1.08 * radius * np.cos(mid), text, color=color, fontsize=9,
+        ax.text(text_radius * np.sin(mid), text_radius * np.cos(mid), text, color=color, fontsize=9,
                 ha="left" if np.sin(mid) >= 0 else "right", va="bottom" if np.cos(mid) >= 0 else "top")
 
     if not vertical:
-        arc(0.0, gtf, 0.5, "C3", f"gravity toolface {np.degrees(gtf):.0f}°")
-    arc(north_angle, mtf, 0.8, "C2", f"magnetic toolface {np.degrees(mtf):.0f}°")
+        arc(0.0, gtf, 0.5, "C3", f"gravity toolface {np.degrees(gtf):.0f}°", 0.55)
+    arc(north_angle, mtf, 0.8, "C2", f"magnetic toolface {np.degrees(mtf):.0f}°", 1.08)
     ax.set_xlim(-1.75, 1.75)
     ax.set_ylim(-2.35, 1.6)
     ax.set_aspect("equal")
@@ -276,7 +276,7 @@ def diagram_frames(inc, azi, tf):
     z = np.cos(tf) * h + np.sin(tf) * r
     x = np.cos(tf) * r - np.sin(tf) * h
 
-    fig = plt.figure(figsize=(7.5, 6.5))
+    fig = plt.figure(figsize=(7.5, 6.0))
     ax = fig.add_subplot(projection="3d", proj_type="ortho")
     L = 1.5
     for vec, name, style in (((1, 0, 0), "East", "-"), ((0, 1, 0), "North", "-"), ((0, 0, 1), "Up", "-")):
@@ -287,37 +287,42 @@ def diagram_frames(inc, azi, tf):
     ax.plot([0, 0], [0, 0], [0, -L], color="C1", lw=1.5, ls="--")
     ax.text(0, 0, -1.07 * L, "TVD (down)", color="C1", fontsize=9)
     ax.plot([], [], color="C1", lw=1.5, ls="--", label="well frame w: North, East, TVD (down)")
-    S = 1.2
+    S = 0.9
+    o = 1.1 * t  # the tool, some way down the hole: its body axes start here
+    ax.plot([0, o[0]], [0, o[1]], [0, o[2]], color="C3", lw=1.2, ls="--", label="the hole to the tool")
     for vec, name, color in ((x, "x", "C0"), (t, "y", "C3"), (z, "z", "C2")):
-        line, = ax.plot([0, S * vec[0]], [0, S * vec[1]], [0, S * vec[2]], color=color, lw=2.5,
+        end = o + S * vec
+        line, = ax.plot([o[0], end[0]], [o[1], end[1]], [o[2], end[2]], color=color, lw=2.5,
                         label=f"body {name}" + (" (tool axis, to the bit)" if name == "y" else ""))
         line.set_gid(f"body-{name}")
-        ax.text(*(1.1 * S * vec), f"{name}$_b$", color=color, fontsize=11)
-    hs, = ax.plot([0, 0.8 * h[0]], [0, 0.8 * h[1]], [0, 0.8 * h[2]], color="0.45", lw=1.2, ls=":",
+        ax.text(*(o + 1.12 * S * vec), f"{name}$_b$", color=color, fontsize=11)
+    hs_end = o + 0.7 * h
+    hs, = ax.plot([o[0], hs_end[0]], [o[1], hs_end[1]], [o[2], hs_end[2]], color="0.45", lw=1.2, ls=":",
                   label="high side h")
     hs.set_gid("high-side")
-    # horizontal projection of the tool axis, and the angle arcs
+    # horizontal projection of the hole, and the angle arcs
     p = np.array([t[0], t[1], 0.0]) / np.hypot(t[0], t[1])
-    ax.plot([0, S * p[0]], [0, S * p[1]], [0, 0], color="C4", lw=1, ls="--")
-    ax.plot([S * p[0], S * t[0]], [S * p[1], S * t[1]], [0, S * t[2]], color="C4", lw=0.8, ls=":")
+    ax.plot([0, 1.1 * p[0]], [0, 1.1 * p[1]], [0, 0], color="C4", lw=1, ls="--")
+    ax.plot([1.1 * p[0], o[0]], [1.1 * p[1], o[1]], [0, o[2]], color="C4", lw=0.8, ls=":")
     s = np.linspace(0.0, 1.0, 40)
     a_arc = np.array([[np.sin(azi * u), np.cos(azi * u), 0.0] for u in s]) * 0.6  # north towards the hole
     ax.plot(*a_arc.T, color="C4", lw=1.5, label="azimuth A (from North, clockwise)")
     ax.text(*(0.68 * np.array([np.sin(azi / 2), np.cos(azi / 2), 0.0])), "A", color="C4", fontsize=11)
-    i_arc = np.array([np.sin(inc * u) * p + np.array([0, 0, -np.cos(inc * u)]) for u in s]) * 0.8
+    i_arc = np.array([np.sin(inc * u) * p + np.array([0, 0, -np.cos(inc * u)]) for u in s]) * 0.6
     ax.plot(*i_arc.T, color="C5", lw=1.5, label="inclination I (from down)")
     mid = np.sin(inc / 2) * p + np.array([0, 0, -np.cos(inc / 2)])
-    ax.text(*(0.9 * mid), "I", color="C5", fontsize=11)
-    c = 0.75 * S * t  # toolface arc about the tool axis, from h to z
-    tf_arc = np.array([c + 0.35 * (np.cos(tf * u) * h + np.sin(tf * u) * r) for u in s])
+    ax.text(*(0.7 * mid), "I", color="C5", fontsize=11)
+    tf_arc = np.array([o + 0.4 * (np.cos(tf * u) * h + np.sin(tf * u) * r) for u in s])
     ax.plot(*tf_arc.T, color="C6", lw=1.5, label="toolface T (high side to z, about y)")
-    ax.text(*(c + 0.42 * (np.cos(tf / 2) * h + np.sin(tf / 2) * r)), "T", color="C6", fontsize=11)
-    ax.set_xlim(-1.2, 1.2)
-    ax.set_ylim(-1.2, 1.2)
-    ax.set_zlim(-1.5, 1.2)
-    ax.set_box_aspect((1, 1, 1.125))
+    ax.text(*(o + 0.48 * (np.cos(tf / 2) * h + np.sin(tf / 2) * r)), "T", color="C6", fontsize=11)
+    pts = np.array([o + S * v for v in (x, t, z)] + [o, np.zeros(3)])
+    lo, hi = np.minimum(pts.min(0), -L * np.array([0.3, 0.3, 1.0])), np.maximum(pts.max(0), L)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(hi - lo))
     ax.set_axis_off()
-    ax.view_init(elev=18, azim=-62)
+    ax.view_init(elev=20, azim=-75)
     ax.legend(loc="upper left", fontsize=8, frameon=False, bbox_to_anchor=(-0.05, 1.0))
     fig.tight_layout()
     return fig

@@ -76,7 +76,7 @@ def test_toolface_diagram_rejects_bad_shapes():
         plots.diagram_toolface(np.zeros(2), np.zeros(3))
 
 
-@pytest.mark.parametrize("inc_deg, azi_deg, tf_deg", [(55, 60, 50), (90, 208.2, 120), (5, 300, 270)])
+@pytest.mark.parametrize("inc_deg, azi_deg, tf_deg", [(55, 45, 40), (90, 208.2, 120), (5, 300, 270)])
 def test_drawn_body_axes_are_the_columns_of_C_bn(inc_deg, azi_deg, tf_deg):
     fig = plots.diagram_frames(inc_deg * DEG, azi_deg * DEG, tf_deg * DEG)
     lines = {ln.get_gid(): ln for ln in fig.axes[0].lines if ln.get_gid()}
@@ -85,9 +85,9 @@ def test_drawn_body_axes_are_the_columns_of_C_bn(inc_deg, azi_deg, tf_deg):
         xs, ys, zs = lines[f"body-{name}"].get_data_3d()
         drawn = np.array([xs[1] - xs[0], ys[1] - ys[0], zs[1] - zs[0]])
         assert np.allclose(drawn / np.linalg.norm(drawn), C_bn[:, j], atol=1e-12), name
-    # the high side is up-hole and normal to the tool axis
+    # the high side is drawn upward and normal to the tool axis
     xs, ys, zs = lines["high-side"].get_data_3d()
-    h = np.array([xs[1], ys[1], zs[1]])
+    h = np.array([xs[1] - xs[0], ys[1] - ys[0], zs[1] - zs[0]])
     assert abs(h @ C_bn[:, 1]) < 1e-12 and h[2] >= 0
     plt.close(fig)
 
