@@ -146,3 +146,131 @@ def span(values, fmt):
         raise ValueError(f"span: values must be finite and not empty, got {values!r}")
     lo, hi = f"{values.min():{fmt}}", f"{values.max():{fmt}}"
     return lo if lo == hi else f"{lo}–{hi}"
+
+
+#: the reader's header of each RMS column: the quantity and its unit
+RMS_HEADERS = {"lat_m": "N (m)", "lon_m": "E (m)", "height_m": "height (m)", "vn_mps": "vN (m/s)",
+               "ve_mps": "vE (m/s)", "vd_mps": "vD (m/s)", "inclination_deg": "inc. (°)",
+               "toolface_deg": "toolface (°)", "azimuth_deg": "azimuth (°)"}
+
+#: the RMS columns in the three tables a reader meets: position, velocity, attitude
+RMS_GROUPS = {"position": RMS_COLUMNS[:3], "velocity": RMS_COLUMNS[3:6], "attitude": RMS_COLUMNS[6:]}
+
+
+def reader_table(book: pd.DataFrame, thesis: pd.DataFrame, group: str, book_label="this book",
+                 thesis_label="thesis", ratio=True) -> pd.DataFrame:
+    """One group of an RMS table for readers: per case the book's row over the thesis' (and their ratio).
+
+    Parameters
+    ----------
+    book, thesis : pandas.DataFrame
+        RMS errors, index the cases (``"Case 1"`` ...), columns
+        :data:`RMS_COLUMNS` (m, m/s, deg); ``thesis`` must hold every case of
+        ``book`` (e.g. :func:`thesis_table`).
+    group : {"position", "velocity", "attitude"}
+        Which three columns (:data:`RMS_GROUPS`).
+    book_label, thesis_label : str
+        The text of the ``run`` column in the book's and the thesis' rows.
+    ratio : bool
+        Add a row ``"ratio"``, book over thesis, under each case.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Text, one row per case and source: columns ``case`` (given on a
+        case's first row only), ``run``, and the group's
+        :data:`RMS_HEADERS`. The book's values to three significant digits,
+        the thesis' as printed (``:g``), ratios to two decimals, missing
+        values as ``"–"``.
+    """
+    if group not in RMS_GROUPS:
+        raise ValueError(f"reader_table: group: {group!r} is not one of {', '.join(RMS_GROUPS)}")
+    cols = list(RMS_GROUPS[group])
+    for name, frame in (("book", book), ("thesis", thesis)):
+        missing = [c for c in cols if c not in frame.columns]
+        if missing:
+            raise ValueError(f"reader_table: {name}: no column {missing[0]!r}")
+    absent = [c for c in book.index if c not in thesis.index]
+    if absent:
+        raise ValueError(f"reader_table: thesis: no row {absent[0]!r}")
+
+    def text(values, fmt):
+        return [("–" if not np.isfinite(v) else f"{v:{fmt}}") for v in np.asarray(values, dtype=float)]
+
+    rows = []
+    for case in book.index:
+        b, t = book.loc[case, cols], thesis.loc[case, cols]
+        entries = [(book_label, text(b, "#.3g")), (thesis_label, text(t, "g"))]
+        if ratio:
+            entries.append(("ratio", text(b.to_numpy(float) / t.to_numpy(float), ".2f")))
+        for i, (run, values) in enumerate(entries):
+            rows.append([case if i == 0 else "", run, *values])
+    return pd.DataFrame(rows, columns=["case", "run", *(RMS_HEADERS[c] for c in cols)])
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    """A text table (e.g. :func:`reader_table`) as a Markdown pipe table, its numbers right-aligned.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Cells of any type, written with ``str``; the index is left out.
+
+    Returns
+    -------
+    str
+        The header line, the alignment line (``---:`` for the columns after
+        the first two) and one line per row, ``|`` escaped in cells.
+    """
+    def cell(v):
+        return str(v).replace("|", "\\|")
+
+    align = ["---" if i < 2 else "---:" for i in range(table.shape[1])]
+    lines = ["| " + " | ".join(cell(c) for c in table.columns) + " |", "| " + " | ".join(align) + " |"]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def estimate_and_reference(estimates, errors: pd.DataFrame, origin) -> pd.DataFrame:
+    """The filter's estimates and the reference at its epochs, the reference recovered as estimate minus error.
+
+    What a run keeps without its 100 Hz reference (:class:`mwd.diagnostics.RunSummary`)
+    is enough to draw the estimate against the truth: the errors of
+    :func:`navigation_errors` are estimate minus truth.
+
+    Parameters
+    ----------
+    estimates : mwd.filters.Estimates
+        The filter's states at its epochs (``q`` (n, 4), ``v`` (n, 3) ENU in
+        m/s, ``pos`` (n, 3) latitude, longitude (rad) and height (m)).
+    errors : pandas.DataFrame
+        :func:`navigation_errors` of the same epochs (n rows).
+    origin : mwd.earth.SurfaceLocation
+        The surface location the positions are taken about.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``t_s`` and, for each column ``c`` of :data:`RMS_COLUMNS`, ``c +
+        "_est"`` and ``c + "_ref"``: North, East (m) and TVD (m, positive
+        down, in the ``height_m`` columns); velocity North, East, Down
+        (m/s); inclination, toolface and azimuth (deg, the last two in
+        [0, 360), NaN in the reference where the error is NaN).
+    """
+    est = estimates
+    if len(errors) != len(est.t):
+        raise ValueError(f"estimate_and_reference: errors: {len(errors)} rows for {len(est.t)} epochs")
+    pos = earth.local_from_geodetic(est.pos[:, 0], est.pos[:, 1], est.pos[:, 2], origin)
+    inc, azi, tf = attitude.inc_azi_tf_from_C_bn(attitude.C_from_quat(est.q))
+    values = {"lat_m": pos[:, 0], "lon_m": pos[:, 1], "height_m": pos[:, 2],
+              "vn_mps": est.v[:, 1], "ve_mps": est.v[:, 0], "vd_mps": -est.v[:, 2],
+              "inclination_deg": inc / DEG, "toolface_deg": tf / DEG, "azimuth_deg": azi / DEG}
+    out = {"t_s": np.asarray(est.t, dtype=float)}
+    for c in RMS_COLUMNS:
+        e = errors[c].to_numpy(float)
+        ref = values[c] + e if c == "height_m" else values[c] - e  # a height error is minus a TVD error
+        if c in ("toolface_deg", "azimuth_deg"):
+            ref = np.mod(ref, 360.0)
+        out[c + "_est"] = values[c]
+        out[c + "_ref"] = ref
+    return pd.DataFrame(out)
