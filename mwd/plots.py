@@ -332,9 +332,10 @@ def diagram_platform():
     Returns
     -------
     matplotlib.figure.Figure
-        One axis without frame: a box per stage (:data:`_PLATFORM_BOXES`),
-        an arrow per data flow (:data:`_PLATFORM_ARROWS`), the truth path
-        dashed.
+        One axis without frame: a box per stage (well plan, drilling
+        dynamics, error-free IMU and magnetometer, sensor errors, aiding,
+        alignment, filter, results), an arrow per data flow, the reference
+        the errors are taken against dashed.
     """
     import matplotlib.pyplot as plt
     from matplotlib.patches import FancyBboxPatch
