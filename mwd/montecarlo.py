@@ -31,7 +31,7 @@ plus the gyros' vibration-rectified bias ``c_V V``. It is what a bias state
 of the 15-state model can at best track: on a string turning about the
 tool axis the scale factor times the rate is a bias on that axis.
 
-Engine: :mod:`dask.distributed`. By default a ``LocalCluster`` with one
+Engine: ``dask.distributed``. By default a ``LocalCluster`` with one
 single-threaded worker process per core (``NUMBA_NUM_THREADS=1``); the
 first pending draw runs in the calling process before the workers start,
 which compiles (or loads) the numba cache they then read. A scheduler
