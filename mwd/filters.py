@@ -41,8 +41,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _ekf, earth
-from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch
+from . import _ekf, attitude, earth
+from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, tool_angles_batch
 from .aiding import Measurements
 from .strapdown import propagate_batch
 from .units import wrap_pi
@@ -194,19 +194,11 @@ class UKF:
         self.P = np.diag(np.asarray(fcfg.p0, float) ** 2)
         self.cfg = fcfg
         self.Wm, self.Wc = merwe_weights(N_STATES, fcfg.alpha, fcfg.beta, fcfg.kappa)
-        self._lambda = fcfg.alpha**2 * (N_STATES + fcfg.kappa) - N_STATES
         self.t = 0.0
         self.last = "initialisation"
 
     def _sigma(self):
-        # filterpy's MerweScaledSigmaPoints.sigma_points about a zero error, written out:
-        # rows 0, +U_k, -U_k with U the upper Cholesky factor of (lambda + n) P
-        n = N_STATES
-        U = _chol((self._lambda + n) * self.P, self.t, self.last).T
-        d = np.empty((2 * n + 1, n))
-        d[0] = 0.0
-        d[1:n + 1] = U
-        d[n + 1:] = -U
+        d = sigma_deviations(self.P, self.cfg.alpha, self.cfg.kappa, self.t, self.last)
         return d, boxplus(self.x, d)
 
     def _mean_cov(self, X):
@@ -331,13 +323,7 @@ class EKF:
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
-        eps = _JAC_STEP
-        X = boxplus(self.x, _JAC_DELTAS)
-        Z = h(X)
-        z0 = Z[0]
-        dZ = Z[1:1 + N_STATES] - Z[1 + N_STATES:]
-        dZ[:, ang] = wrap_pi(dZ[:, ang])
-        H = (dZ / (2 * eps[:, None])).T
+        z0, H = measurement_jacobian(self.x, h, ang)
         nu = z - z0
         nu[ang] = wrap_pi(nu[ang])
         S = H @ self.P @ H.T + R
@@ -431,3 +417,171 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
     return Estimates(meas.t[epochs], *out, [names])
+
+
+# --------------------------------------------------------------------------
+# the pieces the filters share, and what the book shows with them
+# --------------------------------------------------------------------------
+
+def sigma_deviations(P, alpha, kappa, t=0.0, what="sigma points"):
+    """Merwe's scaled sigma points about a zero mean, as :class:`UKF` draws them.
+
+    filterpy's :meth:`filterpy.kalman.MerweScaledSigmaPoints.sigma_points`
+    written out (Wan and van der Merwe 2000; van der Merwe 2004): with
+    ``lambda = alpha^2 (n + kappa) - n`` and ``U`` the upper Cholesky factor of
+    ``(n + lambda) P``, the rows are ``0``, ``+U_k`` (k = 1..n) and ``-U_k``.
+
+    Parameters
+    ----------
+    P : (n, n) array
+        Covariance (units of the state squared).
+    alpha, kappa : float
+        Spread and secondary scaling parameters.
+    t : float
+        Time (s) and ``what`` the last step, named by :class:`FilterDivergence`
+        when ``(n + lambda) P`` is not positive definite.
+
+    Returns
+    -------
+    (2n+1, n) array
+        The deviations of the sigma points from the mean.
+    """
+    P = np.asarray(P, dtype=float)
+    n = P.shape[0]
+    lambda_ = alpha**2 * (n + kappa) - n
+    U = _chol((lambda_ + n) * P, t, what).T
+    d = np.empty((2 * n + 1, n))
+    d[0] = 0.0
+    d[1:n + 1] = U
+    d[n + 1:] = -U
+    return d
+
+
+def measurement_jacobian(x: NavStates, h, angles):
+    """The EKF's measurement matrix: central differences of a measurement model at the estimate.
+
+    The model ``h`` is evaluated at ``x [+] (+-eps_k e_k)`` for each of the 15
+    error states, with the steps ``_JAC_STEP`` (1 mm, 0.1 mm/s, 1 microrad,
+    1e-9 rad/s, 1e-7 m/s^2); differences of angle rows are wrapped.
+
+    Parameters
+    ----------
+    x : NavStates
+        The estimate (a batch of 1).
+    h : callable
+        ``h(X) -> (m, nz)`` on a batch of states, e.g. :attr:`mwd.updates.Update.h`.
+    angles : (nz,) bool array
+        The rows that are angles.
+
+    Returns
+    -------
+    z0 : (nz,) array
+        ``h(x)``.
+    H : (nz, 15) array
+        ``dh / d(delta x)``, per unit of the error states (m, m/s, rad, rad/s, m/s^2).
+    """
+    ang = np.asarray(angles, bool)
+    Z = h(boxplus(x, _JAC_DELTAS))
+    dZ = Z[1:1 + N_STATES] - Z[1 + N_STATES:]
+    dZ[:, ang] = wrap_pi(dZ[:, ang])
+    return Z[0], (dZ / (2 * _JAC_STEP[:, None])).T
+
+
+@dataclass
+class UnscentedTransform:
+    """The pieces of one unscented transform: sigma points ``X`` (2n+1, n), their images
+    ``Y`` (2n+1, m), the weights ``Wm``, ``Wc`` (2n+1,) and the transformed ``mean`` (m,) and
+    ``cov`` (m, m)."""
+
+    X: np.ndarray
+    Y: np.ndarray
+    Wm: np.ndarray
+    Wc: np.ndarray
+    mean: np.ndarray
+    cov: np.ndarray
+
+
+def unscented_transform(f, mean, P, alpha=0.5, beta=2.0, kappa=0.0) -> UnscentedTransform:
+    """The unscented transform of ``N(mean, P)`` through ``f`` (Julier and Uhlmann 2004).
+
+    The sigma points and weights are those of :class:`UKF` (:func:`sigma_deviations`,
+    :func:`merwe_weights`); the mean and covariance of the images are the plain
+    weighted sums, for an ``f`` whose output is a vector (the UKF itself averages
+    attitudes through ``[+]`` and ``[-]``).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(X) -> (k, m)`` for points ``X`` (k, n).
+    mean : (n,) array; P : (n, n) array
+        The Gaussian to transform.
+    alpha, beta, kappa : float
+        Merwe's scaled sigma points (the :class:`FilterConfig` defaults).
+    """
+    mean = np.asarray(mean, dtype=float)
+    d = sigma_deviations(P, alpha, kappa)
+    X = mean + d
+    Y = np.asarray(f(X), dtype=float)
+    Wm, Wc = merwe_weights(mean.size, alpha, beta, kappa)
+    ybar = Wm @ Y
+    r = Y - ybar
+    return UnscentedTransform(X, Y, Wm, Wc, ybar, (r * Wc[:, None]).T @ r)
+
+
+def linearized_transform(f, mean, P, step=1e-6):
+    """``f(mean)`` and ``J P J^T`` with ``J`` the central-difference Jacobian of ``f`` at ``mean``:
+    the EKF's propagation of a Gaussian. ``f`` as in :func:`unscented_transform`; ``step`` in the
+    units of the input. Returns the mean (m,) and covariance (m, m)."""
+    mean = np.asarray(mean, dtype=float)
+    n = mean.size
+    E = step * np.eye(n)
+    Y = np.asarray(f(np.vstack([mean, mean + E, mean - E])), dtype=float)
+    J = ((Y[1:n + 1] - Y[n + 1:]) / (2 * step)).T
+    return Y[0], J @ np.asarray(P, float) @ J.T
+
+
+def tool_axis_angles(phi, inc0, azi0):
+    """Inclination and azimuth (rad) of the tool axis after attitude errors ``phi``.
+
+    The tool at inclination ``inc0`` and azimuth ``azi0`` (rad, gravity toolface 0)
+    is turned by the navigation-frame rotation vectors ``phi`` (k, 2) or (k, 3)
+    (East, North[, Up], rad) with the filters' ``[+]``; its angles come from the
+    measurement models' own rules (:mod:`mwd.attitude`). The azimuth is returned
+    within pi of ``azi0`` (no wrap at 0/2 pi), so that means of azimuths are plain
+    averages. Returns (k, 2): inclination, azimuth.
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    x = NavStates(attitude.quat_from_inc_azi_tf(inc0, azi0, 0.0)[None, :], np.zeros((1, 3)),
+                  np.array([[0.9, -2.0, 0.0]]), np.zeros((1, 3)), np.zeros((1, 3)))
+    d = np.zeros((phi.shape[0], N_STATES))
+    d[:, ATT.start:ATT.start + phi.shape[1]] = phi
+    inc, azi, _ = tool_angles_batch(boxplus(x, d).q)
+    return np.column_stack([inc, azi0 + wrap_pi(azi - azi0)])
+
+
+def heading_jacobian(x: NavStates):
+    """The heading (azimuth) row of ``H`` (15,) derived by hand, eq. 5.9 away from vertical.
+
+    With the tool axis ``t`` (ENU) turned by ``phi`` to ``t + phi x t`` and
+    ``A = atan2(t_E, t_N)``: ``dA/dphi = (t_E t_U, t_N t_U, -(t_E^2 + t_N^2)) / (t_E^2 + t_N^2)``,
+    i.e. ``(-sin A cot I, -cos A cot I, -1)``; nothing else enters (rad per rad).
+    """
+    t = attitude.C_from_quat(x.q[0])[:, 1]
+    s2 = t[0]**2 + t[1]**2
+    row = np.zeros(N_STATES)
+    row[ATT] = np.array([t[0] * t[2], t[1] * t[2], -s2]) / s2
+    return row
+
+
+def velocity_jacobian(x: NavStates):
+    """The body-velocity rows of ``H`` (3, 15) derived by hand, eqs. 5.7-5.8.
+
+    ``h = C_nb v_n``; with ``C_bn`` turned to ``(I + [phi x]) C_bn`` and ``v_n`` to ``v_n + dv``:
+    ``dh = C_nb dv + C_nb [v_n x] phi`` (unitless for the velocity, m/s per rad for the attitude).
+    """
+    C_nb = attitude.C_from_quat(x.q[0]).T
+    v = x.v[0]
+    H = np.zeros((3, N_STATES))
+    H[:, VEL] = C_nb
+    H[:, ATT] = C_nb @ _skew(v)
+    return H

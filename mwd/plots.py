@@ -90,3 +90,142 @@ def save_result_figures(res, out_dir):
         plt.close(fig)
         names.append(str(p))
     return names
+
+
+def _ellipse(mean, cov, k=2.0, n=200):
+    """Points (n, 2) of the ``k``-sigma contour of a 2-D Gaussian."""
+    w, V = np.linalg.eigh(np.asarray(cov, float))
+    a = np.linspace(0.0, 2.0 * np.pi, n)
+    return np.asarray(mean, float) + k * (np.column_stack([np.cos(a), np.sin(a)]) * np.sqrt(np.maximum(w, 0))) @ V.T
+
+
+def unscented_transform_figure(ut, X_mc, Y_mc, lin_mean, lin_cov, P_in):
+    """The unscented transform of a tool-axis tilt: inputs and outputs, in degrees.
+
+    Left: the attitude errors (East, North) with the Monte Carlo draws ``X_mc`` (k, 2), the
+    2-sigma ellipse of ``P_in`` and the sigma points ``ut.X``. Right: inclination against
+    azimuth of the draws ``Y_mc`` (k, 2), the images ``ut.Y`` of the sigma points, and the
+    2-sigma ellipses and means of the draws, of the unscented transform ``ut``
+    (:class:`mwd.filters.UnscentedTransform`) and of the linearization (``lin_mean`` (2,),
+    ``lin_cov`` (2, 2)). All inputs in radians.
+    """
+    import matplotlib.pyplot as plt
+
+    from .units import DEG
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.4))
+    a1.scatter(X_mc[:, 0] / DEG, X_mc[:, 1] / DEG, s=2, color="0.75", alpha=0.4, label="Monte Carlo draws")
+    e = _ellipse(np.zeros(2), P_in) / DEG
+    a1.plot(e[:, 0], e[:, 1], color="k", lw=1.2, label="2-sigma ellipse of P")
+    a1.scatter(ut.X[:, 0] / DEG, ut.X[:, 1] / DEG, s=60, color="C3", marker="o", edgecolor="k", zorder=3,
+               label="sigma points")
+    a1.set_xlabel("attitude error East, phi_E (deg)")
+    a1.set_ylabel("attitude error North, phi_N (deg)")
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.set_title("input: attitude error")
+    # output: azimuth on x, inclination on y
+    sw = [1, 0]
+    mc_mean = Y_mc.mean(axis=0)
+    mc_cov = np.cov(Y_mc.T)
+    a2.scatter(Y_mc[:, 1] / DEG, Y_mc[:, 0] / DEG, s=2, color="0.75", alpha=0.4, label="Monte Carlo images")
+    for (m, c, style, name) in ((mc_mean, mc_cov, dict(color="k", lw=1.6), "Monte Carlo"),
+                                (ut.mean, ut.cov, dict(color="C3", lw=1.6, ls="--"), "unscented transform"),
+                                (lin_mean, lin_cov, dict(color="C0", lw=1.6, ls=":"), "linearized (EKF)")):
+        e = _ellipse(np.asarray(m)[sw], np.asarray(c)[np.ix_(sw, sw)]) / DEG
+        a2.plot(e[:, 0], e[:, 1], label=f"{name}: 2-sigma ellipse", **style)
+        a2.plot(m[1] / DEG, m[0] / DEG, marker="+", ms=14, mew=2, color=style["color"], ls="none",
+                label=f"{name}: mean")
+    a2.scatter(ut.Y[:, 1] / DEG, ut.Y[:, 0] / DEG, s=60, color="C3", edgecolor="k", zorder=3,
+               label="transformed sigma points")
+    a2.set_xlabel("azimuth (deg)")
+    a2.set_ylabel("inclination (deg)")
+    a2.set_title("output: inclination and azimuth")
+    for ax in (a1, a2):
+        ax.grid(alpha=0.3)
+    a1.legend(fontsize=8, loc="upper left")
+    a2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def _box(ax, xy, w, h, text, color="0.92"):
+    from matplotlib.patches import FancyBboxPatch
+
+    x, y = xy
+    ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.02", fc=color, ec="k", lw=1))
+    ax.text(x, y, text, ha="center", va="center", fontsize=8.5)
+
+
+def _arrow(ax, p, q, text="", **kw):
+    ax.annotate("", xy=q, xytext=p, arrowprops=dict(arrowstyle="-|>", color="k", lw=1, **kw))
+    if text:
+        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + 0.18, text, ha="center", va="bottom", fontsize=7.5)
+
+
+def diagram_filter_cycle():
+    """The filter cycle of :func:`mwd.filters.run_filter`: prediction over the IMU samples of an
+    epoch, the epoch's updates by drilling mode, stacked, and the correction by ``[+]``."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 4.6))
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 5)
+    ax.axis("off")
+    _box(ax, (1.2, 3.9), 2.0, 0.9, "IMU increments\n$\\Delta\\theta_k$, $\\Delta v_k$\n100 Hz", "#dbe9f6")
+    _box(ax, (4.2, 3.9), 3.0, 0.9, "predict: mechanization of the\nsigma points (UKF) / nominal state\n"
+         "+ $\\Phi P \\Phi^T$ (EKF), 100 samples", "#dbe9f6")
+    _box(ax, (8.0, 3.9), 2.6, 0.9, "prior $\\hat x^-$, $P^-$\nat the epoch (1 s)", "0.92")
+    _box(ax, (2.2, 1.9), 3.4, 1.5, "drilling (MD available):\nvelocity along the tool axis\n(eqs. 5.4-5.8)\n"
+         "CUPT by minimum curvature\nfrom the last station", "#fbe3d6")
+    _box(ax, (5.9, 1.9), 3.2, 1.5, "stationary:\nZUPT (eq. 5.10)\nstation coordinates (once)\n"
+         "magnetometer heading (eq. 5.9)", "#fbe3d6")
+    _box(ax, (8.9, 1.9), 1.8, 1.1, "stacked\nupdate\n$K$, $P^+$", "0.92")
+    _box(ax, (5.0, 0.35), 4.4, 0.55, "posterior $\\hat x^+ = \\hat x^- \\boxplus K\\nu$: next epoch's start", "#e2f0d9")
+    _arrow(ax, (2.2, 3.9), (2.7, 3.9))
+    _arrow(ax, (5.7, 3.9), (6.7, 3.9))
+    _arrow(ax, (8.0, 3.45), (8.9, 2.45), "")
+    _arrow(ax, (3.9, 1.9), (4.3, 1.9))
+    _arrow(ax, (7.5, 1.9), (8.0, 1.9))
+    _arrow(ax, (8.9, 1.35), (7.2, 0.45))
+    _arrow(ax, (2.8, 0.35), (1.2, 3.45), connectionstyle="arc3,rad=-0.25")
+    ax.text(0.25, 2.6, "repeat\nevery epoch", fontsize=7.5, ha="left")
+    fig.tight_layout()
+    return fig
+
+
+def filter_cycle_figure(t, prior, post, fired, kind_names, rows):
+    """Standard deviations before and after each epoch's update, with the updates that fired.
+
+    ``t`` (m,) epoch times (s); ``prior``, ``post`` (m, 15) the filter's standard deviations
+    after the prediction and after the update (SI units); ``fired`` (m, K) bool, the update
+    kinds of each epoch; ``kind_names`` (K,); ``rows`` a list of ``(label, index, scale)``:
+    the panels to draw, each a state index of :data:`mwd.filters.STATE_NAMES` and the factor
+    to the plotted unit named in ``label``.
+    """
+    import matplotlib.pyplot as plt
+
+    n = len(rows)
+    fig, axs = plt.subplots(n + 1, 1, figsize=(10, 2.0 * n + 1.6), sharex=True,
+                            gridspec_kw={"height_ratios": [2.2] * n + [1.2]})
+    for ax, (label, i, scale) in zip(axs, rows):
+        tt = np.repeat(t, 2)
+        yy = np.column_stack([prior[:, i], post[:, i]]).ravel() * scale
+        ax.plot(tt, yy, color="0.5", lw=0.8, label="saw-tooth: predict up, update down")
+        ax.plot(t, prior[:, i] * scale, ls="none", marker="^", ms=3, color="C1", label="after the prediction")
+        ax.plot(t, post[:, i] * scale, ls="none", marker="v", ms=3, color="C0", label="after the update")
+        ax.set_ylabel(label)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7.5, loc="upper right", ncol=3)
+    ax = axs[-1]
+    for c, name in enumerate(kind_names):
+        k = np.nonzero(fired[:, c])[0]
+        ax.plot(t[k], np.full(k.size, c), ls="none", marker="|", ms=6, color=f"C{c}")
+    ax.set_yticks(range(len(kind_names)))
+    ax.set_yticklabels(kind_names, fontsize=8)
+    ax.set_ylim(-0.7, len(kind_names) - 0.3)
+    ax.set_ylabel("update")
+    ax.set_xlabel("time (s)")
+    ax.grid(alpha=0.3, axis="x")
+    fig.tight_layout()
+    return fig
