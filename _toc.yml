@@ -11,6 +11,7 @@ parts:
       - file: book/ch03_1_survey_calculations
       - file: book/ch03_2_trajectory_and_imu
       - file: book/ch04_sensor_errors
+      - file: book/ch05_0_filters
       - file: book/ch05_1_ukf_cases
       - file: book/ch05_2_ekf_comparison
       - file: book/ch06_conclusions

@@ -107,13 +107,14 @@ def unscented_transform_figure(ut, X_mc, Y_mc, lin_mean, lin_cov, P_in):
     azimuth of the draws ``Y_mc`` (k, 2), the images ``ut.Y`` of the sigma points, and the
     2-sigma ellipses and means of the draws, of the unscented transform ``ut``
     (:class:`mwd.filters.UnscentedTransform`) and of the linearization (``lin_mean`` (2,),
-    ``lin_cov`` (2, 2)). All inputs in radians.
+    ``lin_cov`` (2, 2)). Third panel: the three means and the image of the centre sigma point,
+    enlarged. All inputs in radians.
     """
     import matplotlib.pyplot as plt
 
     from .units import DEG
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.4))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(11, 4.6), gridspec_kw={"width_ratios": [1.0, 1.15, 0.55]})
     a1.scatter(X_mc[:, 0] / DEG, X_mc[:, 1] / DEG, s=2, color="0.75", alpha=0.4, label="Monte Carlo draws")
     e = _ellipse(np.zeros(2), P_in) / DEG
     a1.plot(e[:, 0], e[:, 1], color="k", lw=1.2, label="2-sigma ellipse of P")
@@ -128,21 +129,32 @@ def unscented_transform_figure(ut, X_mc, Y_mc, lin_mean, lin_cov, P_in):
     mc_mean = Y_mc.mean(axis=0)
     mc_cov = np.cov(Y_mc.T)
     a2.scatter(Y_mc[:, 1] / DEG, Y_mc[:, 0] / DEG, s=2, color="0.75", alpha=0.4, label="Monte Carlo images")
-    for (m, c, style, name) in ((mc_mean, mc_cov, dict(color="k", lw=1.6), "Monte Carlo"),
-                                (ut.mean, ut.cov, dict(color="C3", lw=1.6, ls="--"), "unscented transform"),
-                                (lin_mean, lin_cov, dict(color="C0", lw=1.6, ls=":"), "linearized (EKF)")):
+    means = []
+    for (m, c, style, mk, name) in ((mc_mean, mc_cov, dict(color="k", lw=1.6), "+", "Monte Carlo"),
+                                    (ut.mean, ut.cov, dict(color="C3", lw=1.6, ls="--"), "x", "unscented transform"),
+                                    (lin_mean, lin_cov, dict(color="C0", lw=1.6, ls=":"), "D", "linearized (EKF)")):
         e = _ellipse(np.asarray(m)[sw], np.asarray(c)[np.ix_(sw, sw)]) / DEG
         a2.plot(e[:, 0], e[:, 1], label=f"{name}: 2-sigma ellipse", **style)
-        a2.plot(m[1] / DEG, m[0] / DEG, marker="+", ms=14, mew=2, color=style["color"], ls="none",
-                label=f"{name}: mean")
+        a2.plot(m[1] / DEG, m[0] / DEG, marker=mk, ms=9, mew=1.8, mfc="none", color=style["color"], ls="none",
+                label=f"{name}: mean", zorder=4)
+        means.append((m, style["color"], mk, name))
     a2.scatter(ut.Y[:, 1] / DEG, ut.Y[:, 0] / DEG, s=60, color="C3", edgecolor="k", zorder=3,
                label="transformed sigma points")
     a2.set_xlabel("azimuth (deg)")
     a2.set_ylabel("inclination (deg)")
     a2.set_title("output: inclination and azimuth")
-    for ax in (a1, a2):
+    a3.plot(ut.Y[0, 1] / DEG, ut.Y[0, 0] / DEG, ls="none", marker="o", ms=5, color="C3", mec="k",
+            label="image of the centre point")
+    for m, color, mk, name in means:
+        a3.plot(m[1] / DEG, m[0] / DEG, ls="none", marker=mk, ms=11, mew=2, mfc="none", color=color, label=name)
+    a3.set_xlabel("azimuth (deg)")
+    a3.set_ylabel("inclination (deg)")
+    a3.set_title("the means, enlarged")
+    a3.margins(0.6)
+    a3.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+    for ax in (a1, a2, a3):
         ax.grid(alpha=0.3)
-    a1.legend(fontsize=8, loc="upper left")
+    a1.legend(fontsize=8, loc="upper left", framealpha=0.9)
     a2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
     fig.tight_layout()
     return fig
@@ -167,28 +179,29 @@ def diagram_filter_cycle():
     epoch, the epoch's updates by drilling mode, stacked, and the correction by ``[+]``."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(10, 4.6))
+    fig, ax = plt.subplots(figsize=(10, 4.8))
     ax.set_xlim(0, 10)
     ax.set_ylim(0, 5)
     ax.axis("off")
-    _box(ax, (1.2, 3.9), 2.0, 0.9, "IMU increments\n$\\Delta\\theta_k$, $\\Delta v_k$\n100 Hz", "#dbe9f6")
-    _box(ax, (4.2, 3.9), 3.0, 0.9, "predict: mechanization of the\nsigma points (UKF) / nominal state\n"
-         "+ $\\Phi P \\Phi^T$ (EKF), 100 samples", "#dbe9f6")
-    _box(ax, (8.0, 3.9), 2.6, 0.9, "prior $\\hat x^-$, $P^-$\nat the epoch (1 s)", "0.92")
-    _box(ax, (2.2, 1.9), 3.4, 1.5, "drilling (MD available):\nvelocity along the tool axis\n(eqs. 5.4-5.8)\n"
-         "CUPT by minimum curvature\nfrom the last station", "#fbe3d6")
-    _box(ax, (5.9, 1.9), 3.2, 1.5, "stationary:\nZUPT (eq. 5.10)\nstation coordinates (once)\n"
-         "magnetometer heading (eq. 5.9)", "#fbe3d6")
-    _box(ax, (8.9, 1.9), 1.8, 1.1, "stacked\nupdate\n$K$, $P^+$", "0.92")
-    _box(ax, (5.0, 0.35), 4.4, 0.55, "posterior $\\hat x^+ = \\hat x^- \\boxplus K\\nu$: next epoch's start", "#e2f0d9")
-    _arrow(ax, (2.2, 3.9), (2.7, 3.9))
-    _arrow(ax, (5.7, 3.9), (6.7, 3.9))
-    _arrow(ax, (8.0, 3.45), (8.9, 2.45), "")
-    _arrow(ax, (3.9, 1.9), (4.3, 1.9))
-    _arrow(ax, (7.5, 1.9), (8.0, 1.9))
-    _arrow(ax, (8.9, 1.35), (7.2, 0.45))
-    _arrow(ax, (2.8, 0.35), (1.2, 3.45), connectionstyle="arc3,rad=-0.25")
-    ax.text(0.25, 2.6, "repeat\nevery epoch", fontsize=7.5, ha="left")
+    blue, red, grey, green = "#dbe9f6", "#fbe3d6", "0.92", "#e2f0d9"
+    _box(ax, (1.3, 4.3), 2.2, 0.9, "IMU increments\n$\\Delta\\theta_k$, $\\Delta v_k$ at 100 Hz", blue)
+    _box(ax, (4.7, 4.3), 3.4, 0.9, "predict over the epoch's 100 samples:\nmechanization of the 31 sigma points (UKF)\n"
+         "or of the estimate, with $\\Phi P \\Phi^T$ (EKF)", blue)
+    _box(ax, (8.5, 4.3), 2.6, 0.9, "prior $\\hat x^-$, $P^-$\nat the epoch (every 1 s)", grey)
+    _box(ax, (8.5, 2.5), 2.6, 1.0, "stacked update\n$K$, $P^+$,\n$\\hat x^+ = \\hat x^- \\boxplus K\\nu$", grey)
+    _box(ax, (4.7, 2.5), 3.4, 0.9, "posterior $\\hat x^+$, $P^+$:\nthe start of the next prediction", green)
+    _box(ax, (3.0, 0.75), 3.8, 1.1, "drilling, MD received:\nvelocity along the tool axis (eqs. 5.4-5.8)\n"
+         "CUPT by minimum curvature", red)
+    _box(ax, (7.4, 0.75), 3.6, 1.1, "stationary:\nZUPT (eq. 5.10), magnetometer heading\n"
+         "(eq. 5.9), station coordinates once", red)
+    ax.text(2.6, 1.55, "the epoch's measurements, by drilling mode", ha="center", fontsize=8, style="italic")
+    _arrow(ax, (2.4, 4.3), (3.0, 4.3))
+    _arrow(ax, (6.4, 4.3), (7.2, 4.3))
+    _arrow(ax, (8.5, 3.85), (8.5, 3.0))
+    _arrow(ax, (7.2, 2.5), (6.4, 2.5))
+    _arrow(ax, (4.7, 2.95), (4.7, 3.85))
+    _arrow(ax, (4.9, 1.3), (7.4, 2.0))
+    _arrow(ax, (8.3, 1.3), (8.5, 2.0))
     fig.tight_layout()
     return fig
 
@@ -210,13 +223,15 @@ def filter_cycle_figure(t, prior, post, fired, kind_names, rows):
     for ax, (label, i, scale) in zip(axs, rows):
         tt = np.repeat(t, 2)
         yy = np.column_stack([prior[:, i], post[:, i]]).ravel() * scale
-        ax.plot(tt, yy, color="0.5", lw=0.8, label="saw-tooth: predict up, update down")
-        ax.plot(t, prior[:, i] * scale, ls="none", marker="^", ms=3, color="C1", label="after the prediction")
-        ax.plot(t, post[:, i] * scale, ls="none", marker="v", ms=3, color="C0", label="after the update")
+        ax.plot(tt, yy, color="0.6", lw=0.6, label="prediction up, update down")
+        ax.plot(t, prior[:, i] * scale, ls="none", marker="^", ms=2.5, color="C1", alpha=0.7,
+                label="after the prediction")
+        ax.plot(t, post[:, i] * scale, ls="none", marker="v", ms=2.5, color="C0", alpha=0.7,
+                label="after the update")
         ax.set_ylabel(label)
-        ax.set_yscale("log")
+        ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7.5, loc="upper right", ncol=3)
+    axs[0].legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.02), ncol=3, frameon=False)
     ax = axs[-1]
     for c, name in enumerate(kind_names):
         k = np.nonzero(fired[:, c])[0]
