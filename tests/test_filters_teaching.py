@@ -125,3 +125,21 @@ def test_ukf_sigma_points_are_the_shared_ones():
     d, X = f._sigma()
     np.testing.assert_array_equal(d, filters.sigma_deviations(f.P, 0.3, 1.0))
     np.testing.assert_allclose(filters.boxminus(X, x0), d, rtol=1e-6, atol=1e-12)
+
+
+def test_cupt_attitude_block_by_hand_at_zero_dogleg():
+    # h = NEV(r) - p_s - (d_md / 2) RF (t1 + T t): at zero dogleg (RF' = 0) dh/dphi = (d_md / 2) T [t x]
+    from mwd import earth
+
+    site = earth.SurfaceLocation.from_degrees(51.2123, -114.0248, 1119.0)
+    inc, azi, d_md = 40 * DEG, 208 * DEG, 20.0
+    x = _state(inc, azi, 30 * DEG)
+    x.pos[0] = [site.lat + 1e-5, site.lon - 1e-5, site.h - 100.0]
+    up = updates.make_update("cupt", np.zeros(3), np.eye(3), origin=site, inc1=inc, azi1=azi, d_md=d_md,
+                             north_s=0.0, east_s=0.0, tvd_s=0.0, md_sigma=0.2, position_floor=0.1)
+    _, H = filters.measurement_jacobian(x, up.h, up.angles)
+    t = attitude.C_from_quat(x.q[0])[:, 1]
+    t_cross = np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
+    T = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # ENU -> North, East, TVD
+    np.testing.assert_allclose(H[:, filters.ATT], 0.5 * d_md * T @ t_cross, atol=1e-6)
+    np.testing.assert_allclose(H[:, filters.POS], T, atol=1e-4)  # local levels 1e-5 rad apart
