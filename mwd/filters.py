@@ -426,7 +426,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress):
 def sigma_deviations(P, alpha, kappa, t=0.0, what="sigma points"):
     """Merwe's scaled sigma points about a zero mean, as :class:`UKF` draws them.
 
-    filterpy's :meth:`filterpy.kalman.MerweScaledSigmaPoints.sigma_points`
+    the ``sigma_points`` of filterpy's :class:`filterpy.kalman.MerweScaledSigmaPoints`
     written out (Wan and van der Merwe 2000; van der Merwe 2004): with
     ``lambda = alpha^2 (n + kappa) - n`` and ``U`` the upper Cholesky factor of
     ``(n + lambda) P``, the rows are ``0``, ``+U_k`` (k = 1..n) and ``-U_k``.
@@ -469,7 +469,7 @@ def measurement_jacobian(x: NavStates, h, angles):
     x : NavStates
         The estimate (a batch of 1).
     h : callable
-        ``h(X) -> (m, nz)`` on a batch of states, e.g. :attr:`mwd.updates.Update.h`.
+        ``h(X) -> (m, nz)`` on a batch of states, e.g. the ``h`` of an :class:`mwd.updates.Update`.
     angles : (nz,) bool array
         The rows that are angles.
 
