@@ -75,6 +75,17 @@ class AidingConfig:
         thesis' "while at these stations, ZUPT, MCM update and azimuth
         updates are available" (§5.3). ``"station"``: one survey per
         station, averaged over ``heading_average`` seconds.
+    heading_per_stop : bool
+        With ``heading_mode="epoch"``: the magnetometer heading error is one
+        error per stop (the magnetometer biases and scale factors, the
+        attitude and the field are the same in every second of it), so each
+        of the ``n`` headings of a stop is given ``n`` times the variance
+        and the stop informs the filter as one heading of ``heading_sigma``
+        would. ``False`` treats every second as independent.
+    heading_sigma_from_sensors : bool
+        Each station's heading standard deviation from the unit's error
+        model at the station's attitude (:func:`heading_sigma_from_sensors`)
+        instead of ``heading_sigma``, where the sensor model is given.
     heading_delay : float
         Seconds after a stop before the magnetometer is read (the tool
         settles).
@@ -101,6 +112,8 @@ class AidingConfig:
     velocity_form: str = "vector"
     cupt_while_drilling: bool = True
     heading_mode: str = "epoch"
+    heading_per_stop: bool = True
+    heading_sigma_from_sensors: bool = True
     heading_delay: float = 5.0
     heading_average: float = 20.0
     vertical_inclination: float = 5.0 * DEG
@@ -145,7 +158,9 @@ class Measurements:
     of body z, see ``heading_is_bearing``) and ``heading_epoch`` (s,) the
     epoch at which it is used; ``epoch_heading`` (m,) the heading from the
     sensors averaged over each epoch of a stop (NaN elsewhere) and
-    ``epoch_heading_is_bearing`` (m,).
+    ``epoch_heading_is_bearing`` (m,); ``heading_sigma`` (s,) the standard
+    deviation of each station's heading (rad; NaN-free, ``cfg.heading_sigma``
+    unless derived from the sensor model).
     """
 
     t: np.ndarray
@@ -166,6 +181,7 @@ class Measurements:
     station_epoch: np.ndarray
     epoch_heading: np.ndarray = None
     epoch_heading_is_bearing: np.ndarray = None
+    heading_sigma: np.ndarray = None
     config: AidingConfig = field(repr=False, default=None)
 
 
@@ -183,7 +199,8 @@ def mcm_position_sigma(inc1, azi1, inc2, azi2, beta, md_sigma, floor):
     return np.sqrt((t * md_sigma) ** 2 + floor**2)
 
 
-def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, declination: float, rng) -> Measurements:
+def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, declination: float, rng,
+                      model=None, temperature=None, calibration_temperature=None) -> Measurements:
     """External measurements of a run.
 
     Parameters
@@ -201,6 +218,15 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     declination : float
         Declination (rad) used to turn magnetic into true azimuth.
     rng : numpy.random.Generator
+    model : mwd.sensors.SensorModel, optional
+        The unit's error model. With ``cfg.heading_sigma_from_sensors`` each
+        station's heading gets the standard deviation its constant sensor
+        errors give (:func:`heading_sigma_from_sensors`) instead of
+        ``cfg.heading_sigma``.
+    temperature : (n + 1,) array, optional
+        Sensor temperature at the reference samples (degC), with
+        ``calibration_temperature`` (degC): the accelerometers' temperature
+        term of that standard deviation.
     """
     step = int(round(ref.rate_hz / cfg.update_rate))
     if step < 1 or abs(step - ref.rate_hz / cfg.update_rate) > 1e-9:
@@ -234,6 +260,7 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         return wrap_2pi(np.where(bearing, azi_m + tf, azi_m) + declination), bearing
 
     heading = np.empty(len(st))
+    h_sigma = np.full(len(st), cfg.heading_sigma)
     is_bearing = np.zeros(len(st), dtype=bool)
     h_epoch = np.full(len(st), -1)
     st_epoch = np.full(len(st), -1)
@@ -250,6 +277,9 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         bb = B_b[i0:i1].mean(axis=0)
         h, b = _heading(fb, bb)
         heading[j], is_bearing[j] = float(h), bool(b)
+        if model is not None and cfg.heading_sigma_from_sensors:
+            dT = 0.0 if temperature is None else float(temperature[i0:i1].mean() - calibration_temperature)
+            h_sigma[j] = heading_sigma_from_sensors(fb, bb, model, dT, 0.0, cfg.vertical_inclination)[0]
         e = np.searchsorted(t, t1)
         h_epoch[j] = e if e < t.size else -1
     # a heading at every epoch of a stop, from the sensors averaged over the epoch (IMU sample i
@@ -262,7 +292,7 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     settled = (mode != DRILLING) & (station_id >= 0) & (t - 1.0 / cfg.update_rate >= t_stop + cfg.heading_delay)
     e_head = np.where(settled, e_head, np.nan)
     return Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
-                        heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, cfg)
+                        heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, h_sigma, cfg)
 
 
 def vibration_velocity_rms(level, band):
@@ -274,3 +304,69 @@ def vibration_velocity_rms(level, band):
     """
     f1, f2 = band
     return level / (2 * math.pi) * math.sqrt((1.0 / f1 - 1.0 / f2) / (f2 - f1))
+
+
+def heading_sigma_from_sensors(f_b, B_b, model, temperature_offset=0.0, temperature_rate=0.0,
+                               vertical_inclination=5.0 * DEG):
+    """Standard deviation (rad) of a magnetometer heading from the sensors' error model, to first order.
+
+    The heading of a stop (the azimuth, or near vertical the bearing of body
+    z, from :func:`mwd.magnetics.survey_from_readings`) is wrong by what the
+    unit's constant errors do to the readings it is computed from: the
+    magnetometers' bias and scale factor, and the accelerometers' bias,
+    bias instability, scale factor and temperature term (which tilt the
+    computed frame). With ``J_B`` and ``J_f`` the heading's gradients with
+    respect to the readings (central differences),
+
+    ``sigma^2 = J_B diag(b_m^2 + (s_m B_i)^2) J_B^T + J_f diag(b_a^2 + b_GM^2 + T_a^2 + (s_a f_i)^2) J_f^T``,
+
+    ``T_a = k_1 dT + k_2 dT^2 + k_3 dT/dt`` the accelerometers' temperature term
+    (its sign is drawn per axis, eqs. 4.6-4.7).
+
+    Parameters
+    ----------
+    f_b : (s, 3) array
+        Mean specific force of each stop in body axes (m/s^2, +g up).
+    B_b : (s, 3) array
+        Mean magnetic flux density of each stop in body axes (nT).
+    model : mwd.sensors.SensorModel
+        The unit's error model (``mag`` and ``accel``).
+    temperature_offset : float or (s,) array
+        Temperature of each stop less the calibration temperature (degC).
+    temperature_rate : float or (s,) array
+        Rate of the temperature (degC/s).
+    vertical_inclination : float
+        Below this inclination (rad) the heading is the bearing of body z.
+
+    Returns
+    -------
+    (s,) array
+        The heading's standard deviation (rad).
+    """
+    from .allan import GM_ADEV_PEAK
+
+    f_b = np.atleast_2d(np.asarray(f_b, dtype=float))
+    B_b = np.atleast_2d(np.asarray(B_b, dtype=float))
+    dT = np.broadcast_to(np.asarray(temperature_offset, dtype=float), f_b.shape[:1])
+    dTdt = np.broadcast_to(np.asarray(temperature_rate, dtype=float), f_b.shape[:1])
+
+    def heading(fb, bb):
+        inc, azi_m, tf = magnetics.survey_from_readings(fb, bb)
+        return np.where(inc < vertical_inclination, azi_m + tf, azi_m)
+
+    h0 = heading(f_b, B_b)
+    var = np.zeros(f_b.shape[0])
+    mag, acc = model.mag, model.accel
+    var_B = mag.bias**2 + (mag.scale_factor * B_b) ** 2
+    temp = acc.temp_linear * dT + acc.temp_quadratic * dT**2 + acc.temp_rate * dTdt  # a random sign per axis
+    var_f = (acc.bias**2 + (acc.bias_instability / GM_ADEV_PEAK) ** 2 + temp[:, None] ** 2
+             + (acc.scale_factor * f_b) ** 2)
+    for i in range(3):
+        for x, v, step in ((B_b, var_B, 1.0), (f_b, var_f, 1e-4)):
+            d = np.zeros_like(x)
+            d[:, i] = step
+            plus = heading(f_b + d, B_b) if x is f_b else heading(f_b, B_b + d)
+            minus = heading(f_b - d, B_b) if x is f_b else heading(f_b, B_b - d)
+            grad = 0.5 * (wrap_2pi(plus - h0 + math.pi) - wrap_2pi(minus - h0 + math.pi)) / step
+            var += grad**2 * v[:, i]
+    return np.sqrt(var)

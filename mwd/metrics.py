@@ -21,7 +21,7 @@ from .units import DEG, wrap_pi
 RMS_COLUMNS = ("lat_m", "lon_m", "height_m", "vn_mps", "ve_mps", "vd_mps", "inclination_deg", "toolface_deg",
                "azimuth_deg")
 
-def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
+def navigation_errors(ref, est, min_inclination=5.0 * DEG, vibration_velocity=None) -> pd.DataFrame:
     """Errors of the estimates at their epochs, columns as :data:`RMS_COLUMNS` plus ``t_s``.
 
     Parameters
@@ -34,6 +34,11 @@ def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
     min_inclination : float
         Inclination (rad) below which azimuth and gravity toolface are not
         compared.
+    vibration_velocity : (n, 3) array, optional
+        ENU velocity of the tool's vibration at the reference samples
+        (:attr:`mwd.sensors.Measured.vibration_velocity`): the velocity is
+        then compared with the motion the tool makes, the mean path plus
+        its vibration.
 
     Returns
     -------
@@ -52,6 +57,8 @@ def navigation_errors(ref, est, min_inclination=5.0 * DEG) -> pd.DataFrame:
     pos = earth.local_from_geodetic(est.pos[:, 0], est.pos[:, 1], est.pos[:, 2], ref.origin)
     d_pos = pos - ref.pos_w[k]
     d_v = est.v - ref.v_n[k]
+    if vibration_velocity is not None:
+        d_v = d_v - vibration_velocity[k]
     C_est = attitude.C_from_quat(est.q)
     C_true = ref.C_bn(k)
     i_e, a_e, t_e = attitude.inc_azi_tf_from_C_bn(C_est)

@@ -54,7 +54,7 @@ _SECTIONS = {
                     "surface_temperature_degc", "gradient_degc_per_m", "drilling_heating_degc_per_m",
                     "calibration_temperature_degc", "shocks"),
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
-               "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
+               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
 }
@@ -233,6 +233,8 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             position_floor=an["position_floor_m"].number(None, positive=True),
             velocity_form=an["velocity_form"].choice(("vector", "magnitude"), None),
             heading_mode=an["heading_mode"].choice(("epoch", "station"), None),
+            heading_per_stop=an["heading_per_stop"].boolean(None),
+            heading_sigma_from_sensors=an["heading_sigma_from_sensors"].boolean(None),
             cupt_while_drilling=an["cupt_while_drilling"].boolean(None)), outages=_outages(an, t_end))
 
     ini = sec["initial"]
@@ -329,7 +331,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         acfg = replace(acfg, vibration_velocity=aiding.vibration_velocity_rms(scn.environment.vibration_drilling,
                                                                              scn.environment.vibration_band))
     meas = aiding.make_measurements(ref, measured.imu.f_b, measured.mag, well_m, acfg, field_.declination,
-                                    np.random.default_rng(s_aiding))
+                                    np.random.default_rng(s_aiding), model=scn.model, temperature=measured.temperature,
+                                    calibration_temperature=scn.environment.calibration_temperature)
     k0 = int(round(scn.alignment_s * ref.rate_hz))
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
     timings["aiding and alignment"] = time.perf_counter() - t0
@@ -338,7 +341,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     filt.t = ref.t[k0]
     est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress)
     timings["filter"] = time.perf_counter() - t0
-    err = metrics.navigation_errors(ref, est)
+    err = metrics.navigation_errors(ref, est, vibration_velocity=measured.vibration_velocity)
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
 
 

@@ -358,6 +358,9 @@ class Measured:
     vibration: np.ndarray
     constants: dict
     terms: tuple
+    #: ENU velocity (m/s) of the tool's vibration at each reference sample (n+1, 3), zero at the first: the
+    #: integral of the real vibration specific force, which the reference path (the mean motion) leaves out
+    vibration_velocity: np.ndarray | None = None
 
 
 def _streams(seed):
@@ -484,6 +487,7 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
     V = vibration_level(ref, env)[1:]
     omega = ideal.omega_ib_b
     f = ideal.f_b
+    vib_velocity = None
     if on("vibration") and (env.vibration_drilling or env.vibration_stationary):
         lo, hi = env.vibration_band
         nyq = 0.5 / dt
@@ -493,7 +497,9 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
         raw = signal.sosfilt(sos, rngs["vibration"].normal(0.0, 1.0, (n, 3)), axis=0)
         imp = signal.sosfilt(sos, np.r_[1.0, np.zeros(4095)])
         raw /= math.sqrt(np.sum(imp ** 2))  # unit RMS
-        f = f + raw * V[:, None]
+        f_vib = raw * V[:, None]
+        f = f + f_vib
+        vib_velocity = vibration_velocity(ref, f_vib, dt)
     if on("shock") and env.shocks:
         f = f + shock_force(t_mid, env.shocks, n)
     consts = {}
@@ -514,4 +520,47 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
             mag = mag * (1.0 + s) + b + [0.0, p.axial_interference, 0.0]
             if p.noise:
                 mag += r.normal(0.0, p.noise, mag.shape)
-    return Measured(IMUData(ideal.t.copy(), gyro, accel, dt), mag, T_ref, vibration_level(ref, env), consts, terms)
+    return Measured(IMUData(ideal.t.copy(), gyro, accel, dt), mag, T_ref, vibration_level(ref, env), consts, terms,
+                    vib_velocity)
+
+
+def vibration_velocity(ref: Reference, f_vib, dt, sos=None, chunk=200_000):
+    """ENU velocity of the tool's vibration: the real vibration specific force integrated over time.
+
+    The vibration is a motion of the tool about the mean path that the
+    reference describes, inside the vibration band. The strapdown solution
+    integrates it as it integrates any specific force; the depth-based
+    measurements do not see it. Where the vibration level changes (drilling
+    starts or stops) the integral of the band-limited force keeps a slowly
+    varying remainder that is no vibration; with ``sos`` (the band's filter)
+    the integral is filtered forward and backward by it, which keeps the
+    motion in the band and leaves the remainder to the errors.
+
+    Parameters
+    ----------
+    ref : Reference
+        The mean motion, ``n + 1`` samples.
+    f_vib : (n, 3) array
+        Vibration specific force in body axes over each sample interval (m/s^2).
+    dt : float
+        Sample interval (s).
+    sos : array, optional
+        Second-order sections of the vibration band's filter (:func:`scipy.signal.butter`).
+
+    Returns
+    -------
+    (n + 1, 3) array
+        ``v_k = sum_{j<k} C_bn(j + 1) f_vib_j dt`` (m/s), zero at the first sample
+        (then band-filtered where ``sos`` is given).
+    """
+    f_vib = np.asarray(f_vib, dtype=float)
+    out = np.zeros((f_vib.shape[0] + 1, 3))
+    total = np.zeros(3)
+    for a in range(0, f_vib.shape[0], chunk):
+        b = min(a + chunk, f_vib.shape[0])
+        dv = np.einsum("nij,nj->ni", ref.C_bn(slice(a + 1, b + 1)), f_vib[a:b]) * dt
+        out[a + 1:b + 1] = total + np.cumsum(dv, axis=0)
+        total = out[b]
+    if sos is not None:
+        out = signal.sosfiltfilt(sos, out, axis=0)
+    return out

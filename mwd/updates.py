@@ -352,7 +352,18 @@ def _heading_table(meas, epochs, cfg):
     avail = ~drilling & np.isfinite(head)
     z, r, aux = _blank(n, 1, 1)
     z[avail, 0] = head[avail]
-    r[avail, 0] = cfg.heading_sigma**2
+    sigma = meas.heading_sigma
+    if sigma is None:
+        r[avail, 0] = cfg.heading_sigma**2
+    else:  # the station's own (the stop's heading error is the station's)
+        r[avail, 0] = sigma[np.asarray(meas.station_id)[epochs][avail]] ** 2
+    if cfg.heading_mode == "epoch" and cfg.heading_per_stop:
+        # one error per stop: n headings of n sigma^2 each carry the information of one of sigma^2
+        # (n counted over all epochs of the stop, whichever epochs are tabulated here)
+        every = (np.asarray(meas.mode) != DRILLING) & np.isfinite(np.asarray(meas.epoch_heading, float))
+        stop_all = np.asarray(meas.station_id)
+        per_stop = np.bincount(stop_all[every], minlength=int(stop_all.max(initial=0)) + 1)
+        r[avail, 0] *= per_stop[stop_all[epochs][avail]]
     aux[avail, 0] = bear[avail]
     return avail, z, r, aux
 
