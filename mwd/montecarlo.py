@@ -160,10 +160,12 @@ def draw(scn, filter_name, seed, shared=None):
     k = np.searchsorted(ref.t, est.t[j] - 1e-9)
     bg, ba = true_biases(scn, shared, seed, res.measured, k - 1)
     err = np.empty((j.size, N_STATES))
+    # the true velocity is the vibrating tool's (as in metrics.navigation_errors)
+    v_true = ref.v_n[k] if res.measured.vibration_velocity is None else ref.v_n[k] + res.measured.vibration_velocity[k]
     for n, (jj, kk) in enumerate(zip(j, k)):
         x_est = filters.NavStates(est.q[jj:jj + 1], est.v[jj:jj + 1], est.pos[jj:jj + 1], est.bg[jj:jj + 1],
                                   est.ba[jj:jj + 1])
-        x_true = filters.NavStates(ref.q_bn[kk:kk + 1], ref.v_n[kk:kk + 1],
+        x_true = filters.NavStates(ref.q_bn[kk:kk + 1], v_true[n:n + 1],
                                    np.array([[ref.lat[kk], ref.lon[kk], ref.h[kk]]]), bg[n:n + 1], ba[n:n + 1])
         err[n] = filters.boxminus(x_est, x_true)[0]
     _, a_e, _ = attitude.inc_azi_tf_from_C_bn(attitude.C_from_quat(est.q[j]))
