@@ -90,3 +90,32 @@ def save_result_figures(res, out_dir):
         plt.close(fig)
         names.append(str(p))
     return names
+
+
+def nees_figure(average, groups=("position", "velocity", "attitude", "heading"), title=""):
+    """Average NEES of each state group over time against its 95 % bounds (Bar-Shalom et al. 2001, sec. 5.4).
+
+    ``average`` is :func:`mwd.consistency.average_nees`: index ``t_s`` (s);
+    columns ``g``, ``g_lo``, ``g_hi`` for each group ``g``. One panel per
+    group, logarithmic NEES axis, time in hours; the legend gives the share
+    of epochs inside the bounds.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(len(groups), 1, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False)
+    t = average.index.to_numpy() / HOUR
+    for ax, g in zip(axs[:, 0], groups):
+        a, lo, hi = (average[c].to_numpy() for c in (g, f"{g}_lo", f"{g}_hi"))
+        ok = np.isfinite(a)
+        inside = np.mean((a[ok] >= lo[ok]) & (a[ok] <= hi[ok])) if ok.any() else np.nan
+        ax.fill_between(t, lo, hi, color="0.85", step="mid", label="95 % bounds")
+        ax.plot(t[ok], a[ok], lw=0.8, color="C0", label=f"average NEES ({100 * inside:.0f} % inside)")
+        ax.set_yscale("log")
+        ax.set_ylabel(f"{g}\nNEES")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(loc="upper right", fontsize=8)
+    axs[-1, 0].set_xlabel("time (h)")
+    if title:
+        axs[0, 0].set_title(title)
+    fig.tight_layout()
+    return fig
