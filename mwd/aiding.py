@@ -112,8 +112,8 @@ class AidingConfig:
     velocity_form: str = "vector"
     cupt_while_drilling: bool = True
     heading_mode: str = "epoch"
-    heading_per_stop: bool = True
-    heading_sigma_from_sensors: bool = True
+    heading_per_stop: bool = False
+    heading_sigma_from_sensors: bool = False
     heading_delay: float = 5.0
     heading_average: float = 20.0
     vertical_inclination: float = 5.0 * DEG

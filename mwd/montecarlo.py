@@ -161,7 +161,8 @@ def draw(scn, filter_name, seed, shared=None):
     bg, ba = true_biases(scn, shared, seed, res.measured, k - 1)
     err = np.empty((j.size, N_STATES))
     # the true velocity is the vibrating tool's (as in metrics.navigation_errors)
-    v_true = ref.v_n[k] if res.measured.vibration_velocity is None else ref.v_n[k] + res.measured.vibration_velocity[k]
+    vib = scenarios.vibration_truth(scn, res.measured)
+    v_true = ref.v_n[k] if vib is None else ref.v_n[k] + vib[k]
     for n, (jj, kk) in enumerate(zip(j, k)):
         x_est = filters.NavStates(est.q[jj:jj + 1], est.v[jj:jj + 1], est.pos[jj:jj + 1], est.bg[jj:jj + 1],
                                   est.ba[jj:jj + 1])

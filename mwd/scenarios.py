@@ -10,7 +10,7 @@ independent seed sequences.
 
 File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
 
-    name, description, date (YYYY-MM-DD), seed
+    name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating)
     plan: a file in data/ (or a path)
     schedule: speed_mps, stop_s, rate_hz, toolface_rate_deg_s, initial_s
     sensors: preset, terms (list, default all)
@@ -19,8 +19,8 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         calibration_temperature_degc, shocks: [{start_s, peak_g, axis (x|y|z),
         duration_s, count, interval_s}]
     aiding: md_sigma_m, zupt_sigma_mps, heading_sigma_deg, update_rate_hz,
-        velocity_form (vector|magnitude), heading_mode (epoch|station), cupt_while_drilling,
-        outages_s: [[start, end], ...]
+        velocity_form (vector|magnitude), heading_mode (epoch|station), heading_per_stop,
+        heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
 
@@ -45,7 +45,7 @@ from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .units import DEG, G0, wrap_pi
 
-_TOP = ("name", "description", "date", "seed", "plan", "schedule", "sensors", "environment", "aiding", "initial",
+_TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
         "filter")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
@@ -87,6 +87,10 @@ class Scenario:
     seed: int
     description: str = ""
     source: str = ""
+    #: what the velocity errors are taken against: ``"mean"``, the reference (the mean path, as the thesis),
+    #: or ``"vibrating"``, the reference plus the vibration the tool makes
+    #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows
+    velocity_truth: str = "mean"
 
 
 def _given(**kw):
@@ -256,8 +260,9 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     with dn.reported():
         magnetics.parse_date(date)
     seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
+    truth = root["velocity_truth"].choice(("mean", "vibrating"), "mean")
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source))
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth)
 
 
 def load_scenario(path) -> Scenario:
@@ -319,6 +324,11 @@ def error_free(scn: Scenario) -> ErrorFree:
     return ErrorFree(well_m, ref, imu.ideal_imu(ref), imu.ideal_magnetometer(ref, scn.date))
 
 
+def vibration_truth(scn: Scenario, measured):
+    """The vibration velocity the errors are taken against (None: the mean path), by ``scn.velocity_truth``."""
+    return measured.vibration_velocity if scn.velocity_truth == "vibrating" else None
+
+
 def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
         full_cov=False) -> Result:
     """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
@@ -361,7 +371,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     filt.t = ref.t[k0]
     est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
     timings["filter"] = time.perf_counter() - t0
-    err = metrics.navigation_errors(ref, est, vibration_velocity=measured.vibration_velocity)
+    err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
 
 

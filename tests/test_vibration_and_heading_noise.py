@@ -98,7 +98,7 @@ def test_station_heading_sigma_comes_from_the_sensor_model(case1_reference, case
     B = imu.ideal_magnetometer(case1_reference, "2018-01-01")
     decl = magnetics.field_at(site, "2018-01-01").declination
     model = sensors.load_preset("thesis_table_5_1")
-    cfg = AidingConfig()
+    cfg = AidingConfig(heading_sigma_from_sensors=True)
     m = aiding.make_measurements(case1_reference, case1_imu.f_b, B, s_well, cfg, decl, np.random.default_rng(5),
                                  model=model)
     ok = np.isfinite(m.heading)
@@ -109,3 +109,26 @@ def test_station_heading_sigma_comes_from_the_sensor_model(case1_reference, case
                                    dataclasses.replace(cfg, heading_sigma_from_sensors=False), decl,
                                    np.random.default_rng(5), model=model)
     np.testing.assert_array_equal(off.heading_sigma, cfg.heading_sigma)
+
+
+def test_a_vibrating_truth_changes_only_the_velocity_errors(short_scenario):
+    from mwd import scenarios
+
+    mean = scenarios.run(short_scenario, "ekf", seed=3)
+    vib = scenarios.run(dataclasses.replace(short_scenario, velocity_truth="vibrating"), "ekf", seed=3)
+    vel = ["vn_mps", "ve_mps", "vd_mps"]
+    others = [c for c in mean.rms.index if c not in vel]
+    np.testing.assert_array_equal(vib.rms[others].to_numpy(), mean.rms[others].to_numpy())
+    # the strapdown solution follows the vibration (2 m/s^2 in 2-20 Hz: 0.05 m/s RMS), which the mean path lacks
+    assert (vib.rms[vel] < 0.8 * mean.rms[vel]).all()
+
+
+def test_velocity_truth_is_read_from_the_scenario_file(tmp_path):
+    from mwd import scenarios
+
+    base = {"name": "t", "plan": "thesis_table_5_4.yaml", "schedule": {"speed_mps": 0.2}}
+    assert scenarios.scenario_from_dict(base, source="t.yaml").velocity_truth == "mean"
+    assert scenarios.scenario_from_dict({**base, "velocity_truth": "vibrating"},
+                                        source="t.yaml").velocity_truth == "vibrating"
+    with pytest.raises(ValueError, match="t.yaml: velocity_truth"):
+        scenarios.scenario_from_dict({**base, "velocity_truth": "wobbly"}, source="t.yaml")
