@@ -172,3 +172,78 @@ def test_the_built_book_loads_mathjax_from_itself():
             assert target.is_file(), f"{page.relative_to(html)}: {src} is not in the build"
             loaded[page.name] = src
     assert "ch02_1_frames_and_attitude.html" in loaded, "chapter 2 (equations) loads no MathJax"
+
+
+# --------------------------------------------------------------------------
+# the book as a textbook: thesis figures named in captions, code that fits, plumbing out of the flow
+# --------------------------------------------------------------------------
+
+# the thesis' data-bearing figures (thesis list of figures: 4-4 to 4-7, 5-2, 5-3, 5-6 to 5-43 without the
+# interface screenshot 5-4 and the block diagram 5-5, which the book draws as a diagram of its own)
+THESIS_FIGURES = ({f"4-{i}" for i in range(4, 8)} | {"5-2", "5-3"}
+                  | {f"5-{i}" for i in range(6, 44)})
+_FIG_REF = re.compile(r"\(thesis (Figs?)\. ([^)]*)\)")
+_FIG_NUM = re.compile(r"(\d+)-(\d+)")
+
+
+def _thesis_figures_named(caption):
+    """The thesis figures a caption says it regenerates: "(thesis Fig. 5-12)", "(thesis Figs. 5-23 to 5-28)",
+    "(thesis Figs. 5-9 and 5-11)", "(thesis Figs. 5-9, 5-11, 5-13)"."""
+    named = set()
+    for _, body in _FIG_REF.findall(caption):
+        for part in re.split(r",| and ", body):
+            nums = _FIG_NUM.findall(part)
+            if " to " in part and len(nums) == 2 and nums[0][0] == nums[1][0]:
+                named |= {f"{nums[0][0]}-{i}" for i in range(int(nums[0][1]), int(nums[1][1]) + 1)}
+            else:
+                named |= {f"{a}-{b}" for a, b in nums}
+    return named
+
+
+def _captions(nb):
+    """Figure captions of a notebook: the cells' ``mystnb.figure.caption`` and the bodies of the markdown
+    ``{figure}`` / ``{glue:figure}`` directives."""
+    cells = json.loads(nb.read_text(encoding="utf-8"))["cells"]
+    out = [c.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("caption", "") for c in cells
+           if c["cell_type"] == "code"]
+    fence = re.compile(r"^(`{3,}|:{3,})\{(?:glue:)?figure\}[^\n]*\n(.*?)^\1", re.M | re.S)
+    for c in cells:
+        if c["cell_type"] == "markdown":
+            out += [body for _, body in fence.findall(_source(c))]
+    return [c for c in out if c]
+
+
+def test_caption_parser_reads_the_book_forms():
+    assert _thesis_figures_named("errors (thesis Fig. 5-12)") == {"5-12"}
+    assert _thesis_figures_named("x (thesis Figs. 5-23 to 5-28)") == {f"5-{i}" for i in range(23, 29)}
+    assert _thesis_figures_named("x (thesis Figs. 5-9 and 5-11)") == {"5-9", "5-11"}
+    assert _thesis_figures_named("x (thesis Figs. 5-9, 5-11, 5-13)") == {"5-9", "5-11", "5-13"}
+    assert _thesis_figures_named("Fig. 5-12 of the thesis") == set()
+
+
+def test_every_thesis_figure_is_regenerated_and_named_in_a_caption():
+    named = set()
+    for nb in NOTEBOOKS:
+        for caption in _captions(nb):
+            named |= _thesis_figures_named(caption)
+    assert len(THESIS_FIGURES) == 44
+    missing = sorted(THESIS_FIGURES - named, key=lambda f: tuple(map(int, f.split("-"))))
+    assert not missing, f"thesis figures no caption names: {missing}"
+
+
+@pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_code_fits_the_page(nb):
+    long = [(i, line) for i, c in enumerate(_cells(nb)) for line in _source(c).splitlines() if len(line) > 88]
+    assert not long, f"{nb.name}: {len(long)} code lines longer than 88 characters, first in cell {long[0][0]}"
+
+
+@pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
+def test_check_cells_are_out_of_the_reading_flow(nb):
+    """A code cell of nothing but asserts (and the names they need) is tagged remove-input or remove-cell."""
+    bare = []
+    for i, c in enumerate(_cells(nb)):
+        body = ast.parse(_source(c)).body
+        tags = set(c.get("metadata", {}).get("tags", []))
+        if body and all(isinstance(n, ast.Assert) for n in body) and not tags & {"remove-input", "remove-cell"}:
+            bare.append(i)
+    assert not bare, f"{nb.name}: code cells {bare} only assert; tag them remove-input or remove-cell"
