@@ -72,7 +72,9 @@ def test_results_do_not_depend_on_the_number_of_workers(short_scenario):
         for key, va in _science(ra).items():
             assert va == rb[key] or (va != va and rb[key] != rb[key]), key  # bit for bit (NaN where NaN)
         pd.testing.assert_frame_equal(ea, eb, check_exact=True)
-        assert 0 < ra["peak_memory_mb"] < 1500 and 0 < rb["peak_memory_mb"] < 1500
+        # every draw of `two` ran in a worker process (the first of `one` ran in this process, whose peak
+        # is the whole test session's): a worker stays under 1.5 GB
+        assert 0 < rb["peak_memory_mb"] < 1500
 
 
 def _scenario_file(tmp_path, speed=0.2):
