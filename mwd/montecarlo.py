@@ -121,6 +121,15 @@ def true_biases(scn, shared, seed, measured, k):
 
 
 def _peak_memory_mb():
+    """Peak resident memory of this process (MB): Linux's VmHWM, which starts anew in a spawned worker
+    (``ru_maxrss`` keeps the peak of the parent it was forked from), else ``ru_maxrss``."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
