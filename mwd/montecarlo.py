@@ -414,6 +414,24 @@ def run_draws(scn, filter_name, seeds, workers=None, scheduler=None, on_result=N
     return [results[s] for s in seeds]
 
 
+def rms_table(scn, filter_name="ukf", seeds=range(1, 6), workers=None, scheduler=None, local_first=True):
+    """RMS table (one row per seed, :data:`mwd.metrics.RMS_COLUMNS`) of the same scenario run with several seeds.
+
+    One seed's RMS is one draw of the sensor and aiding errors; this shows
+    how far it moves from draw to draw. The draws run on Dask as in
+    :func:`run_draws` (with ``local_first`` the first in this process, which
+    warms the numba cache the workers read); each row equals
+    :func:`mwd.scenarios.run` with its seed, bit for bit.
+    """
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds: give at least one seed")
+    rows = run_draws(scn, filter_name, seeds, workers=workers, scheduler=scheduler, local_first=local_first)
+    out = pd.DataFrame([{c: row[c] for c in metrics.RMS_COLUMNS} for row, _ in rows], index=seeds)
+    out.index.name = "seed"
+    return out
+
+
 def run_job(scn, filter_name, runs, out, first_seed=1, workers=None, scheduler=None, resume=False, progress=None,
             timeout_s=10.0):
     """A Monte Carlo job into output folder ``out``: the draws not done there yet, each saved as it completes.

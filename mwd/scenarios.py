@@ -375,21 +375,6 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
 
 
-def monte_carlo(scn: Scenario, filter_name="ukf", seeds=range(1, 6)):
-    """RMS table (one row per seed, :data:`mwd.metrics.RMS_COLUMNS`) of the same scenario run with several seeds.
-
-    One seed's RMS is one draw of the sensor and aiding errors; this shows
-    how far it moves from draw to draw.
-    """
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ValueError("seeds: give at least one seed")
-    rows = {s: run(scn, filter_name, seed=s).rms for s in seeds}
-    out = pd.DataFrame(rows).T
-    out.index.name = "seed"
-    return out
-
-
 def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
     """Free-inertial attitude drift over one stand of drilling, one sensor error term at a time.
 

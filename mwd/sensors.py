@@ -358,7 +358,7 @@ class Measured:
     vibration: np.ndarray
     constants: dict
     terms: tuple
-    #: ENU velocity (m/s) of the tool's vibration at each reference sample (n+1, 3), zero at the first: the
+    #: ENU velocity (m/s) of the tool's vibration at each reference sample (n + 1 rows), zero at the first: the
     #: integral of the real vibration specific force, which the reference path (the mean motion) leaves out
     vibration_velocity: np.ndarray | None = None
 
@@ -545,7 +545,7 @@ def vibration_velocity(ref: Reference, f_vib, dt, sos=None, chunk=200_000):
     dt : float
         Sample interval (s).
     sos : array, optional
-        Second-order sections of the vibration band's filter (:func:`scipy.signal.butter`).
+        Second-order sections of the vibration band's filter (``scipy.signal.butter``).
 
     Returns
     -------

@@ -176,16 +176,20 @@ def test_stand_drift_follows_the_angle_random_walk_and_the_g_sensitivity():
 
 
 def test_stand_drift_and_monte_carlo_reject_bad_arguments(short_scenario):
+    from mwd import montecarlo
+
     with pytest.raises(ValueError, match="terms: unknown error term 'wobble'"):
         scenarios.stand_drift(short_scenario, terms=("wobble",))
     with pytest.raises(ValueError, match="stands"):
         scenarios.stand_drift(short_scenario, terms=("noise",), stands=[500])
     with pytest.raises(ValueError, match="seeds"):
-        scenarios.monte_carlo(short_scenario, "ekf", seeds=[])
+        montecarlo.rms_table(short_scenario, "ekf", seeds=[])
 
 
 def test_monte_carlo_rows_are_the_single_runs(short_scenario):
-    mc = scenarios.monte_carlo(short_scenario, "ekf", seeds=[3, 4])
+    from mwd import montecarlo
+
+    mc = montecarlo.rms_table(short_scenario, "ekf", seeds=[3, 4], workers=1)
     assert list(mc.index) == [3, 4]
     one = scenarios.run(short_scenario, "ekf", seed=4).rms
     np.testing.assert_array_equal(mc.loc[4].to_numpy(), one.to_numpy())
