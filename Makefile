@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 JOBS   ?= 2
 # warnings are errors (-W), every cross-reference must resolve (-n); each notebook is executed once,
 # $(JOBS) at a time, by tools/execute_notebooks.py into a fresh notebook cache, which the build reads
-# (execute_notebooks: cache); the executed copies land in _build/jupyter_execute for tests/test_notebooks.py
+# (execute_notebooks: cache); the executed copies land in _build/executed for tests/test_notebooks.py
 JB     := $(BIN)/jupyter-book build . --all -W -n --keep-going
 EXEC   := $(BIN)/python tools/execute_notebooks.py --jobs $(JOBS)
 
@@ -40,7 +40,7 @@ unit: setup
 
 # the book build's executed notebooks: every cell ran, in order, without errors
 notebooks: book
-	MWD_EXECUTED_NOTEBOOKS=_build/jupyter_execute $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
+	MWD_EXECUTED_NOTEBOOKS=_build/executed $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
 
 test: unit notebooks
 

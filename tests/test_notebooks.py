@@ -1,8 +1,8 @@
 """The book's notebooks: how they are stored, and how they ran in the book build.
 
 The storage checks always run. The execution checks read the executed copies
-that the strict book build writes to ``_build/jupyter_execute`` (the notebooks are
-executed by ``tools/execute_notebooks.py``, the build takes their outputs from its
+that ``tools/execute_notebooks.py`` writes to ``_build/executed`` when it executes
+the notebooks for the strict book build (which takes their outputs from its
 cache); ``make test`` builds the book and then runs
 this file with ``MWD_EXECUTED_NOTEBOOKS`` pointing there, so every notebook is
 executed once and both the build and these checks see that one execution.

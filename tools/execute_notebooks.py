@@ -5,7 +5,10 @@ notebook of ``_toc.yml`` once, ``--jobs`` at a time, with the same executor
 (``jupyter_cache``'s ``single_nb_execution``, in the notebook's own folder, the
 timeout of ``_config.yml``), and stores the executed notebooks in a fresh
 ``_build/.jupyter_cache``; ``jupyter-book build`` (``execute_notebooks: cache``)
-then takes their outputs from there instead of executing them again.
+then takes their outputs from there instead of executing them again. The
+executed notebooks are also written to ``_build/executed/`` (same relative
+paths), for the checks of ``tests/test_notebooks.py``: in cache mode the
+build's own copies in ``_build/jupyter_execute`` are the notebooks as read.
 
 The cache is made anew on every run, so a build never shows the outputs of an
 older package. A notebook that fails stops the script with its traceback and
@@ -30,6 +33,7 @@ from jupyter_cache.base import CacheBundleIn
 from jupyter_cache.executors.utils import single_nb_execution
 
 CACHE = Path("_build") / ".jupyter_cache"
+EXECUTED = Path("_build") / "executed"
 
 
 def toc_notebooks(root: Path) -> list[Path]:
@@ -71,6 +75,7 @@ def main(argv=None) -> int:
     notebooks = toc_notebooks(root)
     cache_dir = root / CACHE
     shutil.rmtree(cache_dir, ignore_errors=True)
+    shutil.rmtree(root / EXECUTED, ignore_errors=True)
     # the later chapters run the filters and take longest: start them first
     order = list(reversed(notebooks))
     start = time.perf_counter()
@@ -91,6 +96,9 @@ def main(argv=None) -> int:
     cache = get_cache(str(cache_dir))
     for path in map(str, notebooks):
         text, seconds = executed[path]
+        copy = root / EXECUTED / Path(path).relative_to(root)
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        copy.write_text(text, encoding="utf-8")
         cache.add_nb_to_project(path)
         cache.cache_notebook_bundle(
             CacheBundleIn(nbformat.reads(text, as_version=4), path, data={"execution_seconds": seconds}),
