@@ -12,7 +12,8 @@ from .units import HOUR
 _PANELS = (
     ("position error (m)", ("lat_m", "lon_m", "height_m"), ("north", "east", "height")),
     ("velocity error (m/s)", ("vn_mps", "ve_mps", "vd_mps"), ("north", "east", "down")),
-    ("attitude error (deg)", ("inclination_deg", "toolface_deg", "azimuth_deg"), ("inclination", "toolface", "azimuth")),
+    ("attitude error (deg)", ("inclination_deg", "toolface_deg", "azimuth_deg"),
+     ("inclination", "toolface", "azimuth")),
 )
 
 
