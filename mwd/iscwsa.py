@@ -191,9 +191,9 @@ class ErrorModel:
         return ErrorModel(self.name, keep, self.tortuosity, self.source)
 
     def replace(self, new_terms, name=None):
-        """A model whose terms of the same physical sources are replaced by ``new_terms`` (others added)."""
-        sources = {t.source for t in new_terms}
-        kept = tuple(t for t in self.terms if t.source not in sources)
+        """A model whose terms of the weighting families of ``new_terms`` are replaced by them (others added)."""
+        families = {t.weighting for t in new_terms}
+        kept = tuple(t for t in self.terms if t.weighting not in families)
         return ErrorModel(name or self.name, kept + tuple(new_terms), self.tortuosity, self.source)
 
 
@@ -292,8 +292,10 @@ class StationDraws:
     ----------
     md, inc, azi : arrays (n,)
         The true stations: MD (m), inclination and azimuth (rad).
-    pos_true : array (n, 3)
-        True North, East, TVD of the stations (m, from the wellhead).
+    pos_true : array (d, n, 3)
+        True North, East, TVD of the stations (m, from the wellhead) in each
+        draw: the minimum-curvature path of the true stations, moved by the
+        tortuosity of the XCL terms when the model has them.
     md_meas, inc_meas, azi_meas : arrays (d, n)
         The surveyed listing of each draw (m, rad).
     pos : array (d, n, 3)
@@ -302,6 +304,9 @@ class StationDraws:
         Gravity toolface of the tool at the stations (rad).
     model : ErrorModel
         The terms drawn.
+    extra : dict
+        ``"draws"``: each physical source's draw in its unit, (d, 1, k) per
+        run or (d, n, k) per station (k = 2 for a transverse pair).
     """
 
     md: np.ndarray
@@ -320,6 +325,11 @@ class StationDraws:
     def errors_nev(self):
         """Position errors, surveyed minus true, North, East, TVD (m), shape (d, n, 3)."""
         return self.pos - self.pos_true
+
+    @property
+    def planned(self):
+        """The minimum-curvature path of the true stations (m), shape (n, 3)."""
+        return mcm_positions(self.md, self.inc, self.azi, self.pos_true[0, 0])
 
     @property
     def errors_hla(self):
@@ -406,8 +416,8 @@ def simulate_stations(md, inc, azi, field: MagneticField, model: ErrorModel, n_d
         Gravity toolface of the tool at each station (rad); by default one
         uniform draw per run, the same at every station.
     tie_on : (North, East, TVD)
-        Position of the first station (m); the first station's depth error
-        moves it along the hole.
+        True position of the first station (m); the first station's depth
+        error moves its surveyed position along the true hole.
     tvd : array (n,), optional
         True TVD of the stations for the stretch term; by default from the
         true listing by minimum curvature.
@@ -479,25 +489,29 @@ def simulate_stations(md, inc, azi, field: MagneticField, model: ErrorModel, n_d
     md_m = md + total("DREF") + total("DSF") * md + total("DST") * md * tvd
     md_m = np.broadcast_to(md_m, (n_draws, n))
 
-    # 5. minimum curvature from the tie-on (moved along the hole by the first station's depth error)
-    start = np.asarray(tie_on, float) + (md_m[:, :1] - md[0]) * direction_nev(inc_m[:, 0], azi_m[:, 0])
+    # 5. minimum curvature from the tie-on, moved along the hole by the first station's depth error (at a
+    # vertical wellhead station this is the tie-on of :class:`mwd.survey.Survey`: TVD = MD, North = East = 0)
+    start = np.asarray(tie_on, float) + (md_m[:, :1] - md[0]) * t[0]
     pos = mcm_positions(md_m, inc_m, azi_m, start)
 
-    # 6. the course error of the minimum-curvature assumption (position-direct)
+    # 6. the course error of the minimum-curvature assumption: the true hole is tortuous, so its stations lie
+    # off the minimum-curvature path of the true stations by a step per course (position-direct)
     dmd = np.diff(md)
     dI = np.abs(np.diff(inc))
     dA = np.abs(wrap_pi(np.diff(azi)))
     tau = model.tortuosity
     steps = np.zeros((n_draws, n, 3))
-    if "XCLH" in [tt.weighting for tt in model.terms]:
+    weightings = {tt.weighting for tt in model.terms}
+    if "XCLH" in weightings:
         w = dmd * np.maximum(dI, tau * dmd)
         steps[:, 1:] += (total("XCLH")[:, 1:] * w)[..., None] * h[1:]
-    if "XCLA" in [tt.weighting for tt in model.terms]:
+    if "XCLA" in weightings:
         w = dmd * np.maximum(np.abs(si[1:] * np.sin(dA)), tau * dmd)
         steps[:, 1:] += (total("XCLA")[:, 1:] * w)[..., None] * r[1:]
-    pos = pos + np.cumsum(steps, axis=1)
-    return StationDraws(md, inc, azi, pos_true, md_m.copy(), np.broadcast_to(inc_m, (n_draws, n)).copy(),
-                        np.broadcast_to(azi_m, (n_draws, n)).copy(), pos, np.asarray(tf).copy(), model)
+    truth = pos_true + np.cumsum(steps, axis=1)
+    return StationDraws(md, inc, azi, truth, md_m.copy(), np.broadcast_to(inc_m, (n_draws, n)).copy(),
+                        np.broadcast_to(azi_m, (n_draws, n)).copy(), pos, np.asarray(tf).copy(), model,
+                        {"draws": {k: x for k, (_, x) in draws.items()}})
 
 
 def term_budget(md, inc, azi, field, model, n_draws=500, rng=None, by="group", **kw):
