@@ -247,6 +247,8 @@ def _cmd_simulate(args):
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed: {args.seed} must be a non-negative integer")
     scn = scenarios.load_scenario(args.file)
+    if args.filter == "mwd-stations":
+        return _simulate_stations(scn, args)
     folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
     with folder as out:
         res = _run_scenario(scn, args)
@@ -260,6 +262,22 @@ def _cmd_simulate(args):
                     out.add(Path(p).name)
             except OSError as exc:
                 raise ValueError(f"--out: {args.out}: cannot write the figures ({exc.strerror or exc})") from None
+            text += f"wrote {', '.join(out.commit())}\n"
+    return text
+
+
+def _simulate_stations(scn, args):
+    """``simulate --filter mwd-stations``: the station-only MWD survey, its 1-sigma at TD and survey.csv."""
+    from . import iscwsa
+
+    frame, draws = iscwsa.scenario_stations(scn, args.seed)
+    td = frame.iloc[-1]
+    text = (f"{scn.name} (MWD stations, {draws.pos.shape[0]} draws): {len(frame)} stations, 1-sigma at TD "
+            f"high side {td.sigma_highside_m:.2f} m, lateral {td.sigma_lateral_m:.2f} m, along hole "
+            f"{td.sigma_along_m:.2f} m, TVD {td.sigma_tvd_m:.2f} m\n")
+    if args.out is not None:
+        with files.OutputFolder(args.out, "--out") as out:
+            out.write_csv("survey.csv", frame)
             text += f"wrote {', '.join(out.commit())}\n"
     return text
 
@@ -364,7 +382,8 @@ def build_parser():
 
     si = sub.add_parser("simulate", help="run a scenario (data/scenarios/case1.yaml ...) with the UKF or EKF")
     si.add_argument("file", help="scenario YAML (or a name such as case1)")
-    si.add_argument("--filter", choices=("ukf", "ekf"), default="ukf", help="navigation filter (default ukf)")
+    si.add_argument("--filter", choices=("ukf", "ekf", "mwd-stations"), default="ukf",
+                    help="navigation filter (default ukf); mwd-stations: the station-only MWD survey")
     si.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     si.add_argument("--out", help="folder for rms.csv, estimates.csv and the figures")
     si.set_defaults(run=_cmd_simulate)

@@ -44,8 +44,8 @@ weighting (term names)     what is drawn and where it acts
 ``DREF``, ``DSF``, ``DST``  the measured depth: ``+eps`` (reference),
                            ``+eps MD`` (scale), ``+eps MD TVD`` (stretch)
 ``XCLH``, ``XCLA``         the course error of the minimum-curvature
-                           assumption on a tortuous hole (Codling 2017,
-                           SPE 187249): a position step at the lower station
+                           assumption on a tortuous hole (the model's
+                           Rev 5 XCL terms): a position step at the lower station
                            of each course, ``eps dMD max(|dI|, tau dMD)`` to
                            the high side and
                            ``eps dMD max(|sin I sin dA|, tau dMD)`` to the
@@ -684,3 +684,74 @@ def welleng_covariances(md, inc, azi, field: MagneticField, location, date, mode
         c = np.asarray(e.cov_NEV)
         terms[k] = c[-1] if c.shape[-1] != len(md) else c[..., -1]
     return {"cov_nev": np.asarray(s.cov_nev), "cov_hla": np.asarray(s.cov_hla), "terms": terms}
+
+
+# --------------------------------------------------------------------------------------------------------------
+# comparisons with the linearized model
+
+#: columns of a sigma table (1 sigma, m)
+SIGMA_COLUMNS = ("highside", "lateral", "along", "tvd")
+
+
+def _hla_of(cov_nev, inc, azi):
+    """High side, lateral, along-hole 1-sigma (m) of NEV covariances (..., 3, 3) at directions inc, azi (...)."""
+    t, h, r = borehole_frame_nev(inc, azi)
+    return np.stack([np.sqrt(np.maximum(np.einsum("...i,...ij,...j->...", v, cov_nev, v), 0.0)) for v in (h, r, t)],
+                    axis=-1)
+
+
+def sigma_table(md, inc, azi, cov_nev) -> pd.DataFrame:
+    """1-sigma high side, lateral, along hole and TVD (m) of NEV covariances ``(n, 3, 3)`` at the stations.
+
+    Index MD (m); columns :data:`SIGMA_COLUMNS`.
+    """
+    cov_nev = np.asarray(cov_nev, float)
+    hla = _hla_of(cov_nev, np.asarray(inc), np.asarray(azi))
+    return pd.DataFrame(np.c_[hla, np.sqrt(cov_nev[:, 2, 2])], index=pd.Index(np.asarray(md), name="MD"),
+                        columns=list(SIGMA_COLUMNS))
+
+
+def draws_sigma_table(sd: StationDraws) -> pd.DataFrame:
+    """:func:`sigma_table` of a Monte Carlo's sample covariance."""
+    return sigma_table(sd.md, sd.inc, sd.azi, sd.cov_nev())
+
+
+def welleng_budget(ref, model: ErrorModel, inc_td, azi_td, by="group") -> pd.DataFrame:
+    """welleng's 1-sigma at TD summed by budget group (or source) of ``model``, the same columns as :func:`term_budget`.
+
+    ``ref`` is :func:`welleng_covariances`; ``inc_td``, ``azi_td`` (rad) the direction at TD.
+    """
+    sums = {}
+    for t in model.terms:
+        k = getattr(t, by)
+        sums[k] = sums.get(k, 0.0) + np.asarray(ref["terms"][t.name])
+    rows = {}
+    for k, c in sums.items():
+        hla = _hla_of(c, inc_td, azi_td)
+        rows[k] = dict(zip(("highside", "lateral", "along", "north", "east", "tvd"),
+                           np.r_[hla, np.sqrt(np.abs(np.diag(c)))]))
+    return pd.DataFrame.from_dict(rows, orient="index")
+
+
+def scenario_stations(scn, seed=None, n_draws=500, error_model="ISCWSA MWD Rev5.11", averaging_s=10.0):
+    """The station-only MWD survey of a scenario: its well, stations, sensors, date and seed.
+
+    The stations are those of the scenario's drilling schedule (one per
+    stand, :func:`mwd.kinematics.motion_profile`); the sensor terms are the
+    scenario's sensor model (:func:`table_5_1_sensor_terms`, averaged over
+    ``averaging_s`` seconds at the schedule's rate), the shared terms those
+    of ``error_model``. ``seed`` (default the scenario's) sets every draw.
+
+    Returns
+    -------
+    frame, draws
+        As :func:`mwd_stations`: the listing of the first draw with the
+        spread of ``n_draws`` draws as its sigmas, and the draws.
+    """
+    from .kinematics import motion_profile
+
+    well = scn.plan.survey_m()
+    md = motion_profile(float(well.md[0]), float(well.md[-1]), scn.schedule).stations["md_m"].to_numpy()
+    seed = scn.seed if seed is None else int(seed)
+    return mwd_stations(scn.plan, scn.model, error_model, scn.date, n_draws, np.random.default_rng(seed), md=md,
+                        averaging_s=averaging_s, rate_hz=scn.schedule.rate_hz)

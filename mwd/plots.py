@@ -1235,3 +1235,81 @@ def nees_figure(average, groups=("position", "velocity", "attitude", "heading"),
         axs[0, 0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def survey_sigma_figure(wells, columns=(("lateral", "lateral"), ("highside", "high side"), ("tvd", "TVD"))):
+    """1-sigma position error of surveys against MD: one row per well, one panel per axis.
+
+    ``wells`` maps a well's title to a mapping of curve label to a
+    :func:`mwd.iscwsa.sigma_table` (index MD in m; columns ``highside``,
+    ``lateral``, ``tvd`` in m). Labels starting with ``"welleng "`` are drawn
+    as lines (the linearized model), the others as open markers (Monte Carlo
+    draws), so that no curve hides another; a line and the markers of the
+    same model (the label after ``"welleng "`` or ``"simulated "``) share a
+    colour. The legend is below the panels.
+    """
+    import matplotlib.pyplot as plt
+
+    def model_of(label):
+        for p in ("welleng ", "simulated "):
+            if label.startswith(p):
+                return label[len(p):]
+        return label
+
+    colours = {}
+    for curves in wells.values():
+        for label in curves:
+            colours.setdefault(model_of(label), f"C{len(colours)}")
+    fig, axs = plt.subplots(len(wells), len(columns), figsize=(9, 2.7 * len(wells) + 0.8), squeeze=False)
+    for row, (title, curves) in zip(axs, wells.items()):
+        for ax, (col, name) in zip(row, columns):
+            for k, (label, tab) in enumerate(curves.items()):
+                md = tab.index.to_numpy()
+                colour = colours[model_of(label)]
+                if label.startswith("welleng "):
+                    ax.plot(md, tab[col], lw=1.4, color=colour, label=label)
+                else:
+                    ax.plot(md, tab[col], ls="none", marker="o^sDv"[k % 5], ms=3.5, mfc="none", color=colour,
+                            markevery=max(1, md.size // 25), label=label)
+            ax.set_xlabel("MD (m)")
+            ax.set_ylabel(f"1σ {name} (m)")
+            ax.set_title(f"{title}: {name}", fontsize=9)
+            ax.grid(alpha=0.3)
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return fig
+
+
+def td_scatter_figure(errors_ne, ellipses, title=""):
+    """The horizontal position errors of Monte Carlo draws at TD with 95 % ellipses.
+
+    ``errors_ne`` (d, 2): North and East errors (m). ``ellipses`` maps a label
+    to a horizontal covariance (2, 2) (m^2); each is drawn as its 95 %
+    ellipse (``sqrt(chi2_2(0.95))`` = 2.45 sigma) and the label gets the
+    share of draws inside it.
+    """
+    import matplotlib.pyplot as plt
+
+    from .iscwsa import K95_2D, share_inside_ellipse
+
+    e = np.asarray(errors_ne, float)
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    ax.plot(e[:, 1], e[:, 0], ".", ms=2.5, color="0.45", alpha=0.6, label=f"{e.shape[0]} draws")
+    u = np.linspace(0, 2 * np.pi, 200)
+    for k, (label, c) in enumerate(ellipses.items()):
+        c = np.asarray(c, float)[:2, :2]
+        w, v = np.linalg.eigh(c)
+        pts = (v @ (np.sqrt(w)[:, None] * K95_2D * np.stack([np.cos(u), np.sin(u)]))).T
+        share = share_inside_ellipse(e, c)
+        ax.plot(pts[:, 1], pts[:, 0], lw=1.5, ls=("-", "--", ":")[k % 3], color=f"C{k}",
+                label=f"95 % ellipse, {label} ({100 * share:.1f} % inside)")
+    ax.set_xlabel("East error (m)")
+    ax.set_ylabel("North error (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -207,3 +207,24 @@ def test_bad_tables_and_names_raise_value_error(tmp_path):
         iscwsa.load_error_model().select(["NOPE"])
     with pytest.raises(ValueError, match="model"):
         iscwsa.load_error_model("no such model")
+
+
+def test_simulate_mwd_stations_writes_survey_csv_that_python_m_mwd_survey_reads(tmp_path, wells):
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    out = tmp_path / "run"
+    p = subprocess.run([sys.executable, "-m", "mwd", "simulate", "case1", "--filter", "mwd-stations", "--out",
+                        str(out)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    frame = pd.read_csv(out / "survey.csv")
+    assert list(frame.columns) == list(iscwsa.STATION_COLUMNS) and len(frame) == 28
+    q = subprocess.run([sys.executable, "-m", "mwd", "survey", str(out / "survey.csv")], capture_output=True,
+                       text=True)
+    assert q.returncode == 0, q.stderr
+    # the Rev5.11 shared terms with the Table 5-1 sensors: lateral at TD within 20 % of welleng's Rev5.11
+    plan, md, inc, azi, f = wells["thesis"]
+    ref = iscwsa.welleng_covariances(md, inc, azi, f, plan.surface, DATE)
+    assert frame.sigma_lateral_m.iloc[-1] == pytest.approx(np.sqrt(ref["cov_hla"][-1, 1, 1]), rel=0.2)
