@@ -15,42 +15,42 @@ azimuth at a station). This module holds the term tables as data
 (``data/reference/iscwsa_*.csv``) and draws the terms in a Monte Carlo
 simulation of the physical survey, not of the linearized model:
 
-=========================  ================================================
-weighting (term names)     what is drawn and where it acts
-=========================  ================================================
-``ABXY_TI1``/``ABXY_TI2``  a transverse accelerometer bias on body x and z
-                           (one pair per run; the two TI terms of the model
-                           are its two toolface-independent parts)
-``ABZ``                    the axial accelerometer bias (body y)
-``ASXY_TI1..3``, ``ASZ``   accelerometer scale factors, transverse and axial
-``MBXY_TI1/2``, ``MBZ``    magnetometer biases, transverse and axial
-``MSXY_TI1..3``, ``MSZ``   magnetometer scale factors
-``AMIL``                   axial drill-string interference: a field along
-                           the tool axis added to the magnetometer reading
-``AZ`` (DEC-...)           a declination error: the reference declination
-                           used to turn magnetic into true azimuth is off
-``DBH`` (DBH-...)          a declination error that scales as ``1/B_h``
-                           (crustal and time-varying field, in rad nT)
-``SAGE``                   sag: the sensor axis droops below the hole axis
-                           by ``eps sin(I)^(1/4)`` (the model's enhanced sag)
-``XYM1``..``XYM4``         the sensor axis misaligned with the hole: high
-                           side ``eps |sin I|`` (XYM1), right side
-                           ``-eps sin I`` (XYM2, an azimuth error ``-eps``),
-                           and a body-fixed pair turning with the toolface
-                           T: high side ``eps |cos I| cos T`` / right side
-                           ``-eps |cos I| sin T`` (XYM3) and high side
-                           ``eps |cos I| sin T`` / right ``eps |cos I| cos T``
-                           (XYM4)
-``DREF``, ``DSF``, ``DST``  the measured depth: ``+eps`` (reference),
-                           ``+eps MD`` (scale), ``+eps MD TVD`` (stretch)
-``XCLH``, ``XCLA``         the course error of the minimum-curvature
-                           assumption on a tortuous hole (the model's
-                           Rev 5 XCL terms): a position step at the lower station
-                           of each course, ``eps dMD max(|dI|, tau dMD)`` to
-                           the high side and
-                           ``eps dMD max(|sin I sin dA|, tau dMD)`` to the
-                           right, ``tau`` the model's tortuosity
-=========================  ================================================
+============================  ====================================================
+weighting (term names)        what is drawn and where it acts
+============================  ====================================================
+``ABXY_TI1``/``ABXY_TI2``     a transverse accelerometer bias on body x and z
+                              (one pair per run; the two TI terms of the model
+                              are its two toolface-independent parts)
+``ABZ``                       the axial accelerometer bias (body y)
+``ASXY_TI1..3``, ``ASZ``      accelerometer scale factors, transverse and axial
+``MBXY_TI1/2``, ``MBZ``       magnetometer biases, transverse and axial
+``MSXY_TI1..3``, ``MSZ``      magnetometer scale factors
+``AMIL``                      axial drill-string interference: a field along
+                              the tool axis added to the magnetometer reading
+``AZ`` (DEC-...)              a declination error: the reference declination
+                              used to turn magnetic into true azimuth is off
+``DBH`` (DBH-...)             a declination error that scales as ``1/B_h``
+                              (crustal and time-varying field, in rad nT)
+``SAGE``                      sag: the sensor axis droops below the hole axis
+                              by ``eps sin(I)^(1/4)`` (the model's enhanced sag)
+``XYM1``..``XYM4``            the sensor axis misaligned with the hole: high
+                              side ``eps |sin I|`` (XYM1), right side
+                              ``-eps sin I`` (XYM2, an azimuth error ``-eps``),
+                              and a body-fixed pair turning with the toolface
+                              T: high side ``eps |cos I| cos T`` / right side
+                              ``-eps |cos I| sin T`` (XYM3) and high side
+                              ``eps |cos I| sin T`` / right ``eps |cos I| cos T``
+                              (XYM4)
+``DREF``, ``DSF``, ``DST``    the measured depth: ``+eps`` (reference),
+                              ``+eps MD`` (scale), ``+eps MD TVD`` (stretch)
+``XCLH``, ``XCLA``            the course error of the minimum-curvature
+                              assumption on a tortuous hole (the model's Rev 5
+                              XCL terms): a position step at the lower station
+                              of each course, ``eps dMD max(|dI|, tau dMD)`` to
+                              the high side and
+                              ``eps dMD max(|sin I sin dA|, tau dMD)`` to the
+                              right, ``tau`` the model's tortuosity
+============================  ====================================================
 
 The sensor and misalignment terms change the tool's attitude or its
 readings, and eqs. 1.1-1.3 turn them into inclination and azimuth, so the
