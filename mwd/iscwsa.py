@@ -644,48 +644,6 @@ def mwd_stations(plan, sensor_model=None, error_model="ISCWSA MWD Rev5.11", date
     return stations_solution(sd, draw), sd
 
 
-def welleng_covariances(md, inc, azi, field: MagneticField, location, date, model="ISCWSA MWD Rev5.11"):
-    """The ISCWSA covariances welleng computes for the same stations (welleng must be installed).
-
-    Parameters
-    ----------
-    md, inc, azi : arrays (n,)
-        Stations (m, rad).
-    field : MagneticField
-        The reference field given to welleng (declination, dip, total field).
-    location : mwd.earth.SurfaceLocation
-        The wellhead (welleng's header wants latitude and longitude).
-    date : str
-        Survey date, ``YYYY-MM-DD``.
-    model : str
-        welleng's error-model name.
-
-    Returns
-    -------
-    dict
-        ``cov_nev`` and ``cov_hla`` (n, 3, 3) in NEV (vertical down) and
-        highside-lateral-along order, and ``terms``: term name to its
-        NEV covariance at the last station (3, 3).
-    """
-    import warnings
-
-    import welleng as we
-
-    header = we.survey.SurveyHeader(latitude=location.lat / DEG, longitude=location.lon / DEG,
-                                    altitude=location.h, survey_date=str(date), azi_reference="true",
-                                    b_total=field.total, dip=field.dip / DEG, declination=field.declination / DEG,
-                                    deg=True, depth_unit="meters")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        s = we.survey.Survey(md=np.asarray(md), inc=np.asarray(inc) / DEG, azi=np.asarray(azi) / DEG, header=header,
-                             error_model=model)
-    terms = {}
-    for k, e in s.err.errors.errors.items():
-        c = np.asarray(e.cov_NEV)
-        terms[k] = c[-1] if c.shape[-1] != len(md) else c[..., -1]
-    return {"cov_nev": np.asarray(s.cov_nev), "cov_hla": np.asarray(s.cov_hla), "terms": terms}
-
-
 # --------------------------------------------------------------------------------------------------------------
 # comparisons with the linearized model
 
@@ -716,15 +674,17 @@ def draws_sigma_table(sd: StationDraws) -> pd.DataFrame:
     return sigma_table(sd.md, sd.inc, sd.azi, sd.cov_nev())
 
 
-def welleng_budget(ref, model: ErrorModel, inc_td, azi_td, by="group") -> pd.DataFrame:
-    """welleng's 1-sigma at TD summed by budget group (or source) of ``model``, the same columns as :func:`term_budget`.
+def covariance_budget(term_cov, model: ErrorModel, inc_td, azi_td, by="group") -> pd.DataFrame:
+    """A linearized model's 1-sigma at TD summed by budget group (or source), the columns of :func:`term_budget`.
 
-    ``ref`` is :func:`welleng_covariances`; ``inc_td``, ``azi_td`` (rad) the direction at TD.
+    ``term_cov`` maps each term name of ``model`` to its NEV covariance at TD (3, 3), m^2 (e.g.
+    welleng's ``ErrorModel.errors.errors[name].cov_NEV`` at the last station); ``inc_td``, ``azi_td``
+    (rad) the direction at TD.
     """
     sums = {}
     for t in model.terms:
         k = getattr(t, by)
-        sums[k] = sums.get(k, 0.0) + np.asarray(ref["terms"][t.name])
+        sums[k] = sums.get(k, 0.0) + np.asarray(term_cov[t.name])
     rows = {}
     for k, c in sums.items():
         hla = _hla_of(c, inc_td, azi_td)

@@ -31,6 +31,25 @@ DATE = "2018-01-01"
 WELLENG_FILES = {"ISCWSA MWD Rev5.11": "ISCWSA MWD Rev5.11.yaml", "MWD+IFR1+SAG+MS": "A010Mc.yaml"}
 
 
+def welleng_covariances(md, inc, azi, field, location, date, model="ISCWSA MWD Rev5.11"):
+    """welleng's ISCWSA covariances of the stations (m, rad): NEV and HLA (n, 3, 3), and each term's NEV at TD.
+
+    welleng's ``SurveyHeader`` takes degrees and is given the same field; its
+    covariances are North-East-Vertical (down) and highside-lateral-along.
+    """
+    import warnings
+
+    header = welleng.survey.SurveyHeader(
+        latitude=location.lat / DEG, longitude=location.lon / DEG, altitude=location.h, survey_date=date,
+        azi_reference="true", b_total=field.total, dip=field.dip / DEG, declination=field.declination / DEG,
+        deg=True, depth_unit="meters")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = welleng.survey.Survey(md=md, inc=inc / DEG, azi=azi / DEG, header=header, error_model=model)
+    terms = {k: np.asarray(e.cov_NEV)[-1] for k, e in s.err.errors.errors.items()}
+    return {"cov_nev": np.asarray(s.cov_nev), "cov_hla": np.asarray(s.cov_hla), "terms": terms}
+
+
 def _well(which):
     name = {"thesis": "thesis_table_5_4.yaml", "j3000": "example_j_well_3000m.yaml"}[which]
     plan = plan_file.load_plan(Path(__file__).resolve().parents[1] / "data" / name)
@@ -72,7 +91,7 @@ def test_term_tables_carry_welleng_model_files(name):
 def test_monte_carlo_reproduces_welleng_sigma_at_td(wells, which, name):
     plan, md, inc, azi, f = wells[which]
     sd = iscwsa.simulate_stations(md, inc, azi, f, iscwsa.load_error_model(name), 500, rng=7)
-    ref = iscwsa.welleng_covariances(md, inc, azi, f, plan.surface, DATE, name)
+    ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE, name)
     ours = np.r_[sd.sigma_hla()[-1], sd.sigma_nev()[-1, 2]]
     theirs = np.r_[np.sqrt(np.diag(ref["cov_hla"][-1])), np.sqrt(ref["cov_nev"][-1, 2, 2])]
     np.testing.assert_allclose(ours, theirs, rtol=0.15)
@@ -91,7 +110,7 @@ def test_each_term_alone_matches_welleng(wells, which):
     """
     plan, md, inc, azi, f = wells[which]
     model = iscwsa.load_error_model("ISCWSA MWD Rev5.11")
-    ref = iscwsa.welleng_covariances(md, inc, azi, f, plan.surface, DATE)
+    ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE)
     sources = {}
     for t in model.terms:
         key = "XYM3E+XYM4E" if t.name in ("XYM3E", "XYM4E") else t.source
@@ -170,7 +189,7 @@ def test_td_inside_welleng_95_percent_ellipse_in_the_binomial_share(wells):
     plan, md, inc, azi, f = wells["j3000"]
     n = 1000
     sd = iscwsa.simulate_stations(md, inc, azi, f, iscwsa.load_error_model(), n, rng=21)
-    ref = iscwsa.welleng_covariances(md, inc, azi, f, plan.surface, DATE)
+    ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE)
     share = iscwsa.share_inside_ellipse(sd.errors_nev[:, -1, :2], ref["cov_nev"][-1])
     half = 1.96 * np.sqrt(0.95 * 0.05 / n)
     assert 0.95 - half - 0.01 <= share <= 0.95 + half + 0.01
@@ -226,5 +245,5 @@ def test_simulate_mwd_stations_writes_survey_csv_that_python_m_mwd_survey_reads(
     assert q.returncode == 0, q.stderr
     # the Rev5.11 shared terms with the Table 5-1 sensors: lateral at TD within 20 % of welleng's Rev5.11
     plan, md, inc, azi, f = wells["thesis"]
-    ref = iscwsa.welleng_covariances(md, inc, azi, f, plan.surface, DATE)
+    ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE)
     assert frame.sigma_lateral_m.iloc[-1] == pytest.approx(np.sqrt(ref["cov_hla"][-1, 1, 1]), rel=0.2)
