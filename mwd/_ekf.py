@@ -52,14 +52,21 @@ def _cholesky(A, L):
 @njit(cache=True)
 def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
             qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
-            out_nis, out_cov):
+            out_nis, out_cov, infl, gate, gate_infl, max_consecutive, in_a_row, out_rej):
     """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
     ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
     :class:`mwd.updates.EpochTable` of the epochs. ``out_nis`` (n, K): the NIS
     of each kind's block of the stacked innovation (left as it is where the
     kind had no update); ``out_cov`` (n, 15, 15) the covariance after each
-    epoch, or (0, 15, 15) for none. Returns ``(-1, 0)`` on
+    epoch, or (0, 15, 15) for none. Shock recovery (:mod:`mwd.shocks`):
+    ``infl`` (n, 15) variances added after each epoch's prediction, or
+    (0, 15) for none; ``gate`` (K,) NIS thresholds per kind (``inf``: none):
+    a kind whose block of the innovation exceeds its threshold is dropped
+    from the epoch's update and marked in ``out_rej`` (n, K), and
+    ``gate_infl`` (15,) is added after the next epoch's prediction; a kind
+    rejected at ``max_consecutive`` epochs in a row passes at the next
+    (``in_a_row`` (K,), the running counts, carried between calls). Returns ``(-1, 0)`` on
     success, or ``(epoch, stage)`` where the covariance stopped being
     positive definite: stage 0 the innovation covariance of the epoch's
     update, 1 the covariance after it.
@@ -87,6 +94,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     L = np.empty((n_z, n_z))
     LP = np.empty((N, N))
     k_prev = k_start
+    pending = False
     for j in range(n_ep):
         k = ep_k[j]
         # ---- prediction
@@ -143,6 +151,13 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         P[:, :] = Phi @ P @ Phi.T
         for a in range(N):
             P[a, a] += qdiag[a] * T
+        if infl.shape[0] > 0:
+            for a in range(N):
+                P[a, a] += infl[j, a]
+        if pending:
+            for a in range(N):
+                P[a, a] += gate_infl[a]
+            pending = False
         P[:, :] = 0.5 * (P + P.T)
         k_prev = k
         # ---- the epoch's updates, stacked in the order of the kinds
@@ -187,28 +202,57 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             if not _cholesky(S, Lm):
                 return j, 0
             r = 0
+            n_rej = 0
+            keep = np.empty(m, np.int64)
+            mk = 0
             for u in range(nu_):
                 nr = nrow[u]
                 Sk = S[r:r + nr, r:r + nr].copy()
                 vk = nu[r:r + nr].copy()
-                out_nis[j, kinds[u]] = vk @ np.linalg.solve(Sk, vk)
+                nis_u = vk @ np.linalg.solve(Sk, vk)
+                out_nis[j, kinds[u]] = nis_u
+                if nis_u > gate[kinds[u]] and in_a_row[kinds[u]] < max_consecutive:
+                    out_rej[j, kinds[u]] = True
+                    counts[kinds[u]] -= 1
+                    n_rej += 1
+                    pending = True
+                    in_a_row[kinds[u]] += 1
+                else:
+                    in_a_row[kinds[u]] = 0
+                    for a in range(nr):
+                        keep[mk] = r + a
+                        mk += 1
                 r += nr
-            # K = P H^T S^-1, from S = L L^T
-            Kt = np.linalg.solve(Lm, PHt.T)
-            Kt = np.linalg.solve(Lm.T, Kt)
-            K = Kt.T.copy()
-            dx = (K @ nu).reshape(1, N)
-            qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
-            q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
-            IKH = I15 - K @ H
-            KR = K.copy()
-            for b in range(m):
-                for a in range(N):
-                    KR[a, b] *= Rd[b]
-            P[:, :] = IKH @ P @ IKH.T + KR @ K.T
-            P[:, :] = 0.5 * (P + P.T)
-            if not _cholesky(P, LP):
-                return j, 1
+            Rk = Rd[:m].copy()
+            if n_rej > 0:  # the epoch's update without the rejected kinds
+                H = H[keep[:mk]]
+                nu = nu[keep[:mk]]
+                Rk = Rk[keep[:mk]]
+                m = mk
+                PHt = P @ H.T
+                S = H @ PHt
+                for a in range(m):
+                    S[a, a] += Rk[a]
+                Lm = L[:m, :m]
+                if m > 0 and not _cholesky(S, Lm):
+                    return j, 0
+            if m > 0:
+                # K = P H^T S^-1, from S = L L^T
+                Kt = np.linalg.solve(Lm, PHt.T)
+                Kt = np.linalg.solve(Lm.T, Kt)
+                K = Kt.T.copy()
+                dx = (K @ nu).reshape(1, N)
+                qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
+                q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
+                IKH = I15 - K @ H
+                KR = K.copy()
+                for b in range(m):
+                    for a in range(N):
+                        KR[a, b] *= Rk[b]
+                P[:, :] = IKH @ P @ IKH.T + KR @ K.T
+                P[:, :] = 0.5 * (P + P.T)
+                if not _cholesky(P, LP):
+                    return j, 1
         out_q[j] = q[0]
         out_v[j] = v[0]
         out_pos[j] = pos[0]

@@ -159,6 +159,8 @@ class Estimates:
     nis: np.ndarray | None = None
     #: (n, 15, 15) covariance after each epoch's update, when :func:`run_filter` was asked for it
     cov: np.ndarray | None = None
+    #: (n, K) updates of each kind that the innovation gate rejected (:func:`run_filter` with ``gate``)
+    rejected: np.ndarray | None = None
 
 
 def _chol(P, t, what):
@@ -224,6 +226,22 @@ class UKF:
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
         self.last = "prediction"
+
+    def prior_nis(self, ups):
+        """The NIS each update of ``ups`` would have on its own, before any of them is applied."""
+        _, X = self._sigma()
+        out = []
+        for u in ups:
+            Z = u.h(X)
+            zbar = self.Wm @ Z
+            if u.angles.any():
+                zbar[u.angles] = Z[0, u.angles] + self.Wm @ wrap_pi(Z[:, u.angles] - Z[0, u.angles])
+            dz = Z - zbar
+            dz[:, u.angles] = wrap_pi(dz[:, u.angles])
+            nu = u.z - zbar
+            nu[u.angles] = wrap_pi(nu[u.angles])
+            out.append(float(nu @ np.linalg.solve((dz * self.Wc[:, None]).T @ dz + u.R, nu)))
+        return out
 
     def update(self, ups, t):
         if not ups:
@@ -331,6 +349,16 @@ class EKF:
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
 
+    def prior_nis(self, ups):
+        """The NIS each update of ``ups`` would have on its own, before any of them is applied."""
+        out = []
+        for u in ups:
+            z0, H = measurement_jacobian(self.x, u.h, u.angles)
+            nu = u.z - z0
+            nu[u.angles] = wrap_pi(nu[u.angles])
+            out.append(float(nu @ np.linalg.solve(H @ self.P @ H.T + u.R, nu)))
+        return out
+
     def update(self, ups, t):
         if not ups:
             return
@@ -375,7 +403,8 @@ def kind_nis(nu, S, sizes):
     return out
 
 
-def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False) -> Estimates:
+def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False,
+               inflate=None, gate=None, gate_inflate=None, max_consecutive=3) -> Estimates:
     """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
@@ -385,11 +414,27 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     that is the kind's) and, with ``full_cov``, the whole covariance after
     each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); neither changes the
     filter's arithmetic.
+
+    Shock recovery (:mod:`mwd.shocks`; both None: off): ``inflate`` (n, 15)
+    variances added to the covariance after the prediction of each of the
+    ``n`` epochs run; ``gate`` (K,) NIS thresholds per update kind: an update
+    whose NIS on its own exceeds its kind's threshold is left out of the
+    epoch and marked in :attr:`Estimates.rejected`; ``gate_inflate`` (15,)
+    variances are then added after the next epoch's prediction (a rejected
+    update flags a shock the data did not show as saturation: the filter
+    widens its covariance by what a shock can do and resumes). A kind
+    rejected at ``max_consecutive`` epochs in a row passes the gate at the
+    next.
     """
     if isinstance(filt, EKF) and filt.compiled:
-        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov)
+        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, inflate, gate, gate_inflate,
+                                 max_consecutive)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
+    _check_recovery(inflate, gate, n, gate_inflate)
+    out_rej = np.zeros((n, len(KIND_NAMES)), bool) if gate is not None else None
+    pending = False
+    in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     table = tabulate(meas, epochs, meas.config)
     out_q = np.empty((n, 4))
     out_v = np.empty((n, 3))
@@ -406,7 +451,25 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         # increments k_prev .. k-1 take the state from sample k_prev to sample k
         pd = (imu.dtheta[k_prev - 1], imu.dv[k_prev - 1]) if k_prev > 0 else (np.zeros(3), np.zeros(3))
         filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j])
+        if inflate is not None and inflate[i].any():
+            filt.P = filt.P + np.diag(inflate[i])
+        if pending:
+            filt.P = filt.P + np.diag(gate_inflate)
+            pending = False
         ups = updates_at(table, i, filt.x, origin)
+        if gate is not None and ups:
+            kept = []
+            for u, v in zip(ups, filt.prior_nis(ups)):
+                c = KIND_NAMES.index(u.name)
+                if v > gate[c] and in_a_row[c] < max_consecutive:
+                    out_rej[i, c] = True
+                    out_nis[i, c] = v
+                    pending = gate_inflate is not None
+                    in_a_row[c] += 1
+                else:
+                    kept.append(u)
+                    in_a_row[c] = 0
+            ups = kept
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
         filt.update(ups, meas.t[j])
@@ -421,17 +484,33 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
-    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov)
+    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov, out_rej)
+
+
+def _check_recovery(inflate, gate, n, gate_inflate=None):
+    if gate_inflate is not None and np.shape(gate_inflate) != (N_STATES,):
+        raise ValueError(f"gate_inflate: shape {np.shape(gate_inflate)} must be ({N_STATES},)")
+    if inflate is not None and np.shape(inflate) != (n, N_STATES):
+        raise ValueError(f"inflate: shape {np.shape(inflate)} must be ({n}, {N_STATES}), one row per epoch run")
+    if gate is not None and np.shape(gate) != (len(KIND_NAMES),):
+        raise ValueError(f"gate: shape {np.shape(gate)} must be ({len(KIND_NAMES)},), one threshold per kind")
 
 
 #: epochs per call of the compiled EKF loop (the progress callback runs between calls)
 EKF_CHUNK = 2000
 
 
-def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False):
+def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False, inflate=None,
+                      gate=None, gate_inflate=None, max_consecutive=3):
     fc = filt.cfg
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
+    _check_recovery(inflate, gate, n, gate_inflate)
+    g_infl = np.zeros(N_STATES) if gate_inflate is None else np.asarray(gate_inflate, dtype=float)
+    infl = np.zeros((0, N_STATES)) if inflate is None else np.ascontiguousarray(inflate, dtype=float)
+    thresholds = np.full(len(KIND_NAMES), np.inf) if gate is None else np.asarray(gate, dtype=float)
+    out_rej = np.zeros((n, len(KIND_NAMES)), np.bool_)
+    in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     tab = tabulate(meas, epochs, meas.config)
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
     r0, Cen = origin_frame(origin)
@@ -450,7 +529,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
             tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
-            out_cov[sl] if full_cov else out_cov)
+            out_cov[sl] if full_cov else out_cov, infl[sl] if inflate is not None else infl, thresholds,
+            g_infl, int(max_consecutive), in_a_row, out_rej[sl])
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -460,7 +540,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
         if progress is not None:
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
-    return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None)
+    return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None,
+                     out_rej if gate is not None else None)
 
 
 # --------------------------------------------------------------------------

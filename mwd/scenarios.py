@@ -23,6 +23,7 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
+    shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the
@@ -40,13 +41,14 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import sensors, strapdown
+from . import sensors, shocks, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
+from .updates import KIND_NAMES, KINDS
 from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter")
+        "filter", "shock_detection")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms"),
@@ -57,6 +59,7 @@ _SECTIONS = {
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
+    "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -91,6 +94,8 @@ class Scenario:
     #: or ``"vibrating"``, the reference plus the vibration the tool makes
     #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows
     velocity_truth: str = "mean"
+    #: what the filter does about shocks (:mod:`mwd.shocks`; off unless the file asks)
+    shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
 
 
 def _given(**kw):
@@ -204,13 +209,13 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         terms = tuple(t.choice(sensors.TERMS) for t in sn["terms"].items("a list of error terms"))
 
     en = sec["environment"]
-    shocks = []
+    shock_list = []
     for sh in en["shocks"].items("a list of shocks"):
         sh.mapping(_SHOCK_KEYS, what=f"a mapping of {', '.join(_SHOCK_KEYS)}")
         kw = _given(duration=sh["duration_s"].number(None, positive=True), count=sh["count"].integer(None, minimum=1),
                     interval=sh["interval_s"].number(None, positive=True))
         with sh.reported():
-            shocks.append(sensors.Shock(start=sh["start_s"].number(nonnegative=True),
+            shock_list.append(sensors.Shock(start=sh["start_s"].number(nonnegative=True),
                                         peak=sh["peak_g"].number(nonnegative=True) * G0,
                                         axis=_AXES[sh["axis"].choice(tuple(_AXES))], **kw))
     levels = _given(vibration_drilling=en["vibration_drilling_mps2"].number(None, nonnegative=True),
@@ -224,7 +229,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             gradient=en["gradient_degc_per_m"].number(None),
             drilling_heating=en["drilling_heating_degc_per_m"].number(None),
             calibration_temperature=en["calibration_temperature_degc"].number(None),
-            vibration_band=None if band == default_env.vibration_band else band), shocks=tuple(shocks))
+            vibration_band=None if band == default_env.vibration_band else band), shocks=tuple(shock_list))
 
     an = sec["aiding"]
     with an.reported():
@@ -261,8 +266,15 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         magnetics.parse_date(date)
     seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
     truth = root["velocity_truth"].choice(("mean", "vibrating"), "mean")
+    sd = sec["shock_detection"]
+    with sd.reported():
+        detection = shocks.ShockDetection(**_given(
+            enabled=sd["enabled"].boolean(None), gate=sd["gate"].boolean(None),
+            probability=sd["probability"].number(None, positive=True),
+            guard_s=sd["guard_s"].number(None, positive=True),
+            assumed_peak=_scaled(sd["assumed_peak_g"].number(None, nonnegative=True), G0)))
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source), truth)
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection)
 
 
 def load_scenario(path) -> Scenario:
@@ -291,6 +303,8 @@ class Result:
     errors: object
     rms: object
     timings: dict = field(default_factory=dict)
+    #: what the shock detector did (:class:`mwd.shocks.ShockLog`), when the scenario turns it on
+    shock_log: object = None
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
@@ -369,10 +383,57 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     t0 = time.perf_counter()
     filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
-    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
+    filter_imu, recovery, spans = measured.imu, {}, None
+    det = scn.shock_detection
+    if det.active:
+        filter_imu, recovery, spans = shock_recovery(scn, measured, meas, k0)
+    est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov,
+                             **recovery)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
-    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
+    log = shock_log(spans, measured, est) if det.active else None
+    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, log)
+
+
+def shock_recovery(scn: Scenario, measured, meas, k0):
+    """The coasted IMU data, the filter's ``inflate``/``gate`` arguments and the shock spans of a run.
+
+    Saturated samples (:func:`mwd.shocks.saturated`) from the tool's own
+    increments make the spans; inside them the filter coasts
+    (:func:`mwd.shocks.coast`) and after each its covariance is inflated
+    (:func:`mwd.shocks.epoch_inflation`); with ``gate`` every update is
+    tested against :func:`mwd.shocks.gate_thresholds`.
+    """
+    det = scn.shock_detection
+    data = measured.imu
+    recovery = {}
+    spans = np.zeros((0, 2), np.int64)
+    flags = np.zeros(len(data), bool)
+    if det.enabled:
+        flags = shocks.saturated(data, scn.model)
+        spans = shocks.intervals(flags, data.t, det.guard_s)
+        data = shocks.coast(data, spans, det.window_s)
+        epoch_k = meas.k[meas.k > k0]
+        recovery["inflate"] = shocks.epoch_inflation(spans, flags, epoch_k, data.dt, scn.model, det.assumed_peak)
+    if det.gate:
+        recovery["gate"] = shocks.gate_thresholds([k.rows(scn.aiding) for k in KINDS], det.probability)
+        recovery["gate_inflate"] = shocks.inflation(scn.model, round(det.gate_shock_s / data.dt), data.dt,
+                                                    det.assumed_peak, coasted=False)
+        recovery["max_consecutive"] = det.max_consecutive
+    return data, recovery, (spans, int(flags.sum()))
+
+
+def shock_log(spans, measured, est) -> shocks.ShockLog:
+    """The :class:`mwd.shocks.ShockLog` of a run: its shock intervals (s) and the updates the gate rejected."""
+    idx, n_sat = spans
+    t = measured.imu.t
+    t_int = np.column_stack([t[idx[:, 0]] - measured.imu.dt, t[np.maximum(idx[:, 1] - 1, 0)]]) if len(idx) else \
+        np.zeros((0, 2))
+    rejected = []
+    if est.rejected is not None:
+        for i, c in zip(*np.nonzero(est.rejected)):
+            rejected.append((float(est.t[i]), KIND_NAMES[c], float(est.nis[i, c])))
+    return shocks.ShockLog(t_int, n_sat, rejected)
 
 
 def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
