@@ -141,7 +141,10 @@ def draw(scn, filter_name, seed, shared=None):
     """One draw: :func:`mwd.scenarios.run` with ``seed``, reduced to its row and its kept epochs.
 
     Returns ``(row, epochs)``: a dict (:data:`DRAW_COLUMNS`, the RMS columns,
-    ``nis_sum_<kind>`` and ``nis_count_<kind>``) and a DataFrame of the kept
+    ``nis_sum_<kind>`` and ``nis_count_<kind>``; with the scenario's shock
+    detection on also ``shock_intervals`` and, per kind, ``rejected_<kind>``
+    and ``offered_<kind>``, the updates the gate rejected and was offered)
+    and a DataFrame of the kept
     epochs (empty when the covariance stopped being positive definite).
     """
     t0 = time.perf_counter()
@@ -162,6 +165,12 @@ def draw(scn, filter_name, seed, shared=None):
         v = est.nis[:, i]
         ok = np.isfinite(v)
         row[f"nis_sum_{kname}"], row[f"nis_count_{kname}"] = float(v[ok].sum()), int(ok.sum())
+    if res.shock_log is not None:  # shock detection on: what the detector did (mwd.shocks)
+        row["shock_intervals"] = int(len(res.shock_log.intervals_s))
+        for i, kname in enumerate(KIND_NAMES):
+            rej = int(est.rejected[:, i].sum()) if est.rejected is not None else 0
+            row[f"rejected_{kname}"] = rej
+            row[f"offered_{kname}"] = int(est.updates[0].get(kname, 0)) + rej
     k0 = int(round(scn.alignment_s * ref.rate_hz))
     epochs = np.nonzero(meas.k > k0)[0]
     keep = kept_epochs(est.t, meas, epochs)

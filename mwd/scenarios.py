@@ -411,7 +411,7 @@ def shock_recovery(scn: Scenario, measured, meas, k0):
     flags = np.zeros(len(data), bool)
     if det.enabled:
         flags = shocks.saturated(data, scn.model)
-        spans = shocks.intervals(flags, data.t, det.guard_s)
+        spans = shocks.intervals(flags, data.dt, det.guard_s)
         data = shocks.coast(data, spans, det.window_s)
         epoch_k = meas.k[meas.k > k0]
         recovery["inflate"] = shocks.epoch_inflation(spans, flags, epoch_k, data.dt, scn.model, det.assumed_peak)

@@ -58,12 +58,15 @@ thesis' cases run as the thesis ran them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, replace
 
 import numpy as np
+import pandas as pd
 from scipy.stats import chi2
 
 from .imu import IMUData
+from .paths import DATA_DIR
 from .units import DEG, G0
 
 #: change of the rate about any axis (rad/s) that a coasted interval can hide: a tenth of the string's
@@ -131,23 +134,24 @@ def saturated(data: IMUData, model) -> np.ndarray:
     return flags
 
 
-def intervals(flags, t, guard_s) -> np.ndarray:
-    """Shock intervals from saturated-sample ``flags`` (n,) at sample end times ``t`` (s).
+def intervals(flags, dt, guard_s) -> np.ndarray:
+    """Shock intervals from saturated-sample ``flags`` (n,) of samples ``dt`` (s) apart.
 
     Returns ``(m, 2)`` int sample indices ``[first, end)``: the first
     saturated sample of each interval and one past the last sample within
-    ``guard_s`` of its last saturated sample. Saturated samples closer than
-    ``guard_s`` share an interval.
+    ``guard_s`` (rounded to whole samples, at least one) of its last
+    saturated sample. Saturated samples at most ``guard_s`` apart share an
+    interval.
     """
-    t = np.asarray(t, float)
+    flags = np.asarray(flags, bool)
+    g = max(1, int(round(guard_s / dt)))
     k = np.flatnonzero(flags)
     if k.size == 0:
         return np.zeros((0, 2), np.int64)
-    breaks = np.flatnonzero(np.diff(t[k]) > guard_s)
+    breaks = np.flatnonzero(np.diff(k) > g)
     firsts = np.r_[k[0], k[breaks + 1]]
     lasts = np.r_[k[breaks], k[-1]]
-    ends = np.searchsorted(t, t[lasts] + guard_s, side="right")
-    return np.column_stack([firsts, np.minimum(ends, t.size)]).astype(np.int64)
+    return np.column_stack([firsts, np.minimum(lasts + 1 + g, flags.size)]).astype(np.int64)
 
 
 def coast(data: IMUData, spans, window_s=1.0) -> IMUData:
@@ -232,3 +236,102 @@ class ShockLog:
             by_kind[kind] = by_kind.get(kind, 0) + 1
         lines.append("rejected updates: " + (", ".join(f"{k} {n}" for k, n in by_kind.items()) or "none"))
         return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------
+# the Monte Carlo results of the book's shock section
+# --------------------------------------------------------------------------
+
+#: draws per configuration in ``data/results/shocks.csv``
+RESULT_RUNS = 20
+#: the configurations: (label, scenario, filter, detection on top of the file's own: None keeps the file's)
+RESULT_JOBS = (
+    ("Case 1", "case1", "ekf", None),
+    ("Case 5", "case5", "ekf", None),
+    ("Case 5, detection", "case5_detect", "ekf", None),
+    ("Case 5b", "case5b", "ekf", None),
+    ("Case 5b, detection", "case5b_detect", "ekf", None),
+    ("Case 1, detection", "case1", "ekf", True),
+    ("Case 2, detection", "case2", "ekf", True),
+    ("Case 3, detection", "case3", "ekf", True),
+    ("Case 4, detection", "case4", "ekf", True),
+)
+RESULTS_FILE = "shocks.csv"
+
+
+def job_scenario(name, detection):
+    """The scenario of a :data:`RESULT_JOBS` entry (``detection`` True: detection and gate turned on)."""
+    from .scenarios import load_scenario  # noqa: PLC0415 (scenarios imports this module)
+
+    scn = load_scenario(name)
+    if detection:
+        scn = replace(scn, shock_detection=ShockDetection(enabled=True, gate=True))
+    return scn
+
+
+def results_table(runs=RESULT_RUNS, workers=2, jobs=RESULT_JOBS, seeds=None):
+    """One row per draw of every job (label, scenario, filter, seed, RMS, detector counts) and the header.
+
+    Returns ``(table, header)``; ``header`` maps each label to its scenario hash.
+    """
+    from . import montecarlo  # noqa: PLC0415 (montecarlo imports scenarios, which imports this module)
+
+    seeds = list(range(1, runs + 1)) if seeds is None else [int(s) for s in seeds]
+    rows, hashes = [], {}
+    for label, name, filt, det in jobs:
+        scn = job_scenario(name, det)
+        hashes[label] = montecarlo.scenario_hash(scn)
+        for row, _ in montecarlo.run_draws(scn, filt, seeds, workers=workers):
+            rows.append({"label": label, "scenario": name, "filter": filt,
+                         **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}})
+    return pd.DataFrame(rows), hashes
+
+
+def _results_path():
+    return DATA_DIR / "results" / RESULTS_FILE
+
+
+def write_results(runs=RESULT_RUNS, workers=2, path=None):
+    """Run :func:`results_table` and write it, with its provenance header, atomically to ``path``."""
+    from . import __version__  # noqa: PLC0415 (the package imports this module)
+
+    table, hashes = results_table(runs, workers)
+    path = _results_path() if path is None else path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    head = [f"# Monte Carlo draws of the shock configurations (mwd.shocks.RESULT_JOBS), seeds 1-{runs}",
+            f"# package_version: {__version__}"]
+    head += [f"# scenario_hash {label}: {h}" for label, h in hashes.items()]
+    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write("\n".join(head) + "\n")
+        table.to_csv(f, index=False)
+    os.replace(tmp, path)
+    return path
+
+
+def read_results(path=None, check=True):
+    """The table of :func:`write_results`; ValueError (naming the file) when it was made by another package
+    version or for scenarios that have changed since (``check``), or when it is missing."""
+    from . import __version__, montecarlo  # noqa: PLC0415 (see results_table)
+
+    path = _results_path() if path is None else path
+    try:
+        lines = []
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                if not line.startswith("#"):
+                    break
+                lines.append(line[1:].strip())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read ({exc.strerror}); run tools/results_shocks.py") from None
+    meta = dict(line.split(": ", 1) for line in lines if ": " in line)
+    if check:
+        if meta.get("package_version") != __version__:
+            raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
+                             f"{__version__!r}; run tools/results_shocks.py")
+        for label, name, _, det in RESULT_JOBS:
+            have = meta.get(f"scenario_hash {label}")
+            if have != montecarlo.scenario_hash(job_scenario(name, det)):
+                raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was "
+                                 "made; run tools/results_shocks.py")
+    return pd.read_csv(path, comment="#")
