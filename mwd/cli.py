@@ -252,6 +252,8 @@ def _cmd_simulate(args):
         res = _run_scenario(scn, args)
         table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
         text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+        if res.shock_log is not None:
+            text += res.shock_log.text() + "\n"
         if out is not None:
             out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
             out.write_csv("estimates.csv", _estimates_frame(res))

@@ -218,6 +218,11 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             shock_list.append(sensors.Shock(start=sh["start_s"].number(nonnegative=True),
                                         peak=sh["peak_g"].number(nonnegative=True) * G0,
                                         axis=_AXES[sh["axis"].choice(tuple(_AXES))], **kw))
+        last = shock_list[-1]
+        end = last.start + (last.count - 1) * last.interval + last.duration
+        if end > t_end:
+            sh["start_s"].fail(f"the shocks from {last.start:g} s end at {end:g} s, after the run ends at "
+                               f"{t_end:g} s")
     levels = _given(vibration_drilling=en["vibration_drilling_mps2"].number(None, nonnegative=True),
                     vibration_stationary=en["vibration_stationary_mps2"].number(None, nonnegative=True))
     default_env = sensors.Environment()

@@ -144,3 +144,30 @@ def test_run_filter_checks_the_recovery_arrays(short_scenario):
         filters._check_recovery(np.zeros((3, 15)), None, 4)
     with pytest.raises(ValueError, match="gate: shape"):
         filters._check_recovery(None, np.zeros(2), 4)
+
+
+def test_a_shock_outside_the_run_is_refused_and_simulate_prints_the_shock_log(tmp_path, capsys, short_scenario):
+    import yaml
+
+    from mwd import cli
+
+    plan = tmp_path / "plan.yaml"
+    plan.write_text("name: short\ntype: build-hold\nunits: m\nsurface_lat: 51.2123\nsurface_lon: -114.0248\n"
+                    "surface_elevation: 1119\nkop_tvd: 20\nbuild_rate: 8.4\ntarget_tvd: 220\n"
+                    "target_north: -80\ntarget_east: -60\n")
+    base = {"name": "short", "plan": str(plan), "seed": 1,
+            "schedule": {"speed_mps": 0.2, "stop_s": 120, "initial_s": 300}}
+    late = tmp_path / "late.yaml"
+    late.write_text(yaml.safe_dump({**base, "environment": {"shocks": [
+        {"start_s": 1e6, "peak_g": 1000, "axis": "x"}]}}))
+    assert cli.main(["simulate", str(late)]) == 2
+    err = capsys.readouterr().err
+    assert "late.yaml: environment.shocks[1].start_s" in err and "after the run ends" in err
+    assert err.count("\n") == 1
+    t0 = float(scenarios.error_free(short_scenario).ref.t[-1]) / 2
+    hit = tmp_path / "hit.yaml"
+    hit.write_text(yaml.safe_dump({**base, "environment": {"shocks": [
+        {"start_s": t0, "peak_g": 1000, "axis": "x"}]}, "shock_detection": {"enabled": True, "gate": True}}))
+    assert cli.main(["simulate", str(hit), "--filter", "ekf"]) == 0
+    out = capsys.readouterr().out
+    assert "shock intervals: 1" in out and "rejected updates:" in out
