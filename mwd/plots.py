@@ -1236,3 +1236,37 @@ def nees_figure(average, groups=("position", "velocity", "attitude", "heading"),
         axs[0, 0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def shock_figure(errors, window, intervals=(), title=""):
+    """Errors of several runs of one shock scenario around its shocks, one panel per quantity.
+
+    ``errors`` maps a label (e.g. "without detection") to
+    :func:`mwd.metrics.navigation_errors` of a run; ``window`` (t0, t1) in s;
+    ``intervals`` the shock intervals (s) of the detector, shaded. Panels:
+    horizontal position error (m), height error (m), inclination and
+    azimuth errors (deg); one line per run, with a legend in each panel.
+    """
+    import matplotlib.pyplot as plt
+
+    panels = (("horizontal position error (m)", lambda e: np.hypot(e.lat_m, e.lon_m)),
+              ("height error (m)", lambda e: e.height_m),
+              ("inclination error (deg)", lambda e: e.inclination_deg),
+              ("azimuth error (deg)", lambda e: e.azimuth_deg))
+    fig, axs = plt.subplots(len(panels), 1, figsize=(8.5, 7.2), sharex=True)
+    styles = ("-", "--", ":")
+    for ax, (name, f) in zip(axs, panels):
+        for (label, e), ls, c in zip(errors.items(), styles, ("C3", "C0", "C2")):
+            keep = (e.t_s >= window[0]) & (e.t_s <= window[1])
+            ax.plot(e.t_s[keep], np.asarray(f(e))[keep.to_numpy()], ls, color=c, lw=1.0, label=label)
+        for k, (a, b) in enumerate(intervals):
+            if b >= window[0] and a <= window[1]:
+                ax.axvspan(a, b, color="0.8", lw=0, label="shock interval" if k == 0 else None)
+        ax.set_ylabel(name, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=7)
+    axs[-1].set_xlabel("time (s)")
+    if title:
+        axs[0].set_title(title)
+    fig.tight_layout()
+    return fig

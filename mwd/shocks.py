@@ -60,13 +60,16 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.stats import chi2
 
 from .imu import IMUData
+from .metrics import RMS_COLUMNS
 from .paths import DATA_DIR
+from .updates import KIND_NAMES
 from .units import DEG, G0
 
 #: change of the rate about any axis (rad/s) that a coasted interval can hide: a tenth of the string's
@@ -242,19 +245,23 @@ class ShockLog:
 # the Monte Carlo results of the book's shock section
 # --------------------------------------------------------------------------
 
-#: draws per configuration in ``data/results/shocks.csv``
-RESULT_RUNS = 20
-#: the configurations: (label, scenario, filter, detection on top of the file's own: None keeps the file's)
+#: draws per configuration in ``data/results/shocks.csv`` (the shock cases; the quiet ones take
+#: :data:`QUIET_RUNS`)
+RESULT_RUNS = 10
+#: draws of each case without shocks, run with detection on to count false alarms
+QUIET_RUNS = 5
+#: the configurations: (label, scenario, filter, detection on top of the file's own: None keeps the file's,
+#: draws)
 RESULT_JOBS = (
-    ("Case 1", "case1", "ekf", None),
-    ("Case 5", "case5", "ekf", None),
-    ("Case 5, detection", "case5_detect", "ekf", None),
-    ("Case 5b", "case5b", "ekf", None),
-    ("Case 5b, detection", "case5b_detect", "ekf", None),
-    ("Case 1, detection", "case1", "ekf", True),
-    ("Case 2, detection", "case2", "ekf", True),
-    ("Case 3, detection", "case3", "ekf", True),
-    ("Case 4, detection", "case4", "ekf", True),
+    ("Case 1", "case1", "ekf", None, RESULT_RUNS),
+    ("Case 5", "case5", "ekf", None, RESULT_RUNS),
+    ("Case 5, detection", "case5_detect", "ekf", None, RESULT_RUNS),
+    ("Case 5b", "case5b", "ekf", None, RESULT_RUNS),
+    ("Case 5b, detection", "case5b_detect", "ekf", None, RESULT_RUNS),
+    ("Case 1, detection", "case1", "ekf", True, QUIET_RUNS),
+    ("Case 2, detection", "case2", "ekf", True, QUIET_RUNS),
+    ("Case 3, detection", "case3", "ekf", True, QUIET_RUNS),
+    ("Case 4, detection", "case4", "ekf", True, QUIET_RUNS),
 )
 RESULTS_FILE = "shocks.csv"
 
@@ -269,36 +276,54 @@ def job_scenario(name, detection):
     return scn
 
 
-def results_table(runs=RESULT_RUNS, workers=2, jobs=RESULT_JOBS, seeds=None):
+def results_table(workers=2, jobs=RESULT_JOBS, part_dir=None):
     """One row per draw of every job (label, scenario, filter, seed, RMS, detector counts) and the header.
 
-    Returns ``(table, header)``; ``header`` maps each label to its scenario hash.
+    Each job runs seeds ``1 .. draws``. With ``part_dir`` each finished job is
+    kept there (one CSV per job, written atomically) and a rerun takes the
+    finished jobs from it. Returns ``(table, header)``; ``header`` maps each
+    label to its scenario hash.
     """
     from . import montecarlo  # noqa: PLC0415 (montecarlo imports scenarios, which imports this module)
 
-    seeds = list(range(1, runs + 1)) if seeds is None else [int(s) for s in seeds]
-    rows, hashes = [], {}
-    for label, name, filt, det in jobs:
+    frames, hashes = [], {}
+    for label, name, filt, det, runs in jobs:
         scn = job_scenario(name, det)
-        hashes[label] = montecarlo.scenario_hash(scn)
-        for row, _ in montecarlo.run_draws(scn, filt, seeds, workers=workers):
-            rows.append({"label": label, "scenario": name, "filter": filt,
-                         **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}})
-    return pd.DataFrame(rows), hashes
+        hashes[label] = h = montecarlo.scenario_hash(scn)
+        part = None if part_dir is None else Path(part_dir) / f"{label.replace(' ', '_').replace(',', '')}.csv"
+        if part is not None and part.exists():
+            frame = pd.read_csv(part)
+            if frame.scenario_hash.iloc[0] == h and len(frame) == runs:
+                frames.append(frame.drop(columns="scenario_hash"))
+                continue
+        rows = [{"label": label, "scenario": name, "filter": filt,
+                 **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}}
+                for row, _ in montecarlo.run_draws(scn, filt, list(range(1, runs + 1)), workers=workers)]
+        frame = pd.DataFrame(rows)
+        if part is not None:
+            part.parent.mkdir(parents=True, exist_ok=True)
+            tmp = part.parent / f".{part.name}.tmp"
+            frame.assign(scenario_hash=h).to_csv(tmp, index=False)
+            os.replace(tmp, part)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True), hashes
 
 
 def _results_path():
     return DATA_DIR / "results" / RESULTS_FILE
 
 
-def write_results(runs=RESULT_RUNS, workers=2, path=None):
+def write_results(workers=2, path=None, part_dir=None):
     """Run :func:`results_table` and write it, with its provenance header, atomically to ``path``."""
+    table, hashes = results_table(workers, part_dir=part_dir)
+    return _write_table(table, hashes, _results_path() if path is None else path)
+
+
+def _write_table(table, hashes, path):
     from . import __version__  # noqa: PLC0415 (the package imports this module)
 
-    table, hashes = results_table(runs, workers)
-    path = _results_path() if path is None else path
     path.parent.mkdir(parents=True, exist_ok=True)
-    head = [f"# Monte Carlo draws of the shock configurations (mwd.shocks.RESULT_JOBS), seeds 1-{runs}",
+    head = ["# Monte Carlo draws of the shock configurations (mwd.shocks.RESULT_JOBS), seeds from 1",
             f"# package_version: {__version__}"]
     head += [f"# scenario_hash {label}: {h}" for label, h in hashes.items()]
     tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
@@ -307,6 +332,28 @@ def write_results(runs=RESULT_RUNS, workers=2, path=None):
         table.to_csv(f, index=False)
     os.replace(tmp, path)
     return path
+
+
+def rehash_results(path=None):
+    """Re-stamp the results file for the current package after checking it still holds: seed 1 of every job
+    is rerun and must equal its stored row bit for bit (ValueError naming the job and column otherwise)."""
+    from . import montecarlo  # noqa: PLC0415 (see results_table)
+
+    path = _results_path() if path is None else path
+    table = read_results(path, check=False)
+    hashes = {}
+    for label, name, filt, det, _ in RESULT_JOBS:
+        scn = job_scenario(name, det)
+        hashes[label] = montecarlo.scenario_hash(scn)
+        stored = table[(table.label == label) & (table.seed == 1)].iloc[0]
+        row, _ = montecarlo.draw(scn, filt, 1)
+        for k, v in row.items():
+            if k in montecarlo.MACHINE_COLUMNS or k == "divergence":
+                continue
+            if not stored[k] == v:
+                raise ValueError(f"{path}: {label}, seed 1, {k}: stored {stored[k]!r}, computed {v!r}; "
+                                 "run tools/results_shocks.py")
+    return _write_table(table, hashes, path)
 
 
 def read_results(path=None, check=True):
@@ -329,9 +376,37 @@ def read_results(path=None, check=True):
         if meta.get("package_version") != __version__:
             raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
                              f"{__version__!r}; run tools/results_shocks.py")
-        for label, name, _, det in RESULT_JOBS:
+        for label, name, _, det, _ in RESULT_JOBS:
             have = meta.get(f"scenario_hash {label}")
             if have != montecarlo.scenario_hash(job_scenario(name, det)):
                 raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was "
                                  "made; run tools/results_shocks.py")
     return pd.read_csv(path, comment="#")
+
+
+def summary(table):
+    """The book's two tables from :func:`read_results`.
+
+    Returns ``(rms, alarms)``: ``rms`` the mean over draws of each RMS column
+    per configuration (index the labels of :data:`RESULT_JOBS`, in order)
+    with the draws counted (``draws``) and the positive-definite ones
+    (``positive_definite``); ``alarms`` for the configurations with detection
+    on, the mean number of shock intervals a draw flagged and, per update
+    kind, the share of offered updates the gate rejected (%).
+    """
+    labels = [j[0] for j in RESULT_JOBS if j[0] in set(table.label)]
+    g = table.groupby("label", sort=False)
+    rms = g[list(RMS_COLUMNS)].mean().loc[labels]
+    rms["draws"] = g.size().loc[labels]
+    rms["positive_definite"] = g.positive_definite.sum().loc[labels].astype(int)
+    det = table[table.columns.intersection(["shock_intervals"])].columns
+    alarms = pd.DataFrame(index=pd.Index([], name="label"))
+    if len(det):
+        on = table[table.shock_intervals.notna()]
+        ga = on.groupby("label", sort=False)
+        order = [lab for lab in labels if lab in set(on.label)]
+        alarms = pd.DataFrame({"shock intervals per draw": ga.shock_intervals.mean().loc[order]})
+        for k in KIND_NAMES:
+            offered = ga[f"offered_{k}"].sum().loc[order]
+            alarms[f"{k} rejected (%)"] = 100 * ga[f"rejected_{k}"].sum().loc[order] / offered.where(offered > 0)
+    return rms, alarms

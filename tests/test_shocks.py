@@ -171,3 +171,16 @@ def test_a_shock_outside_the_run_is_refused_and_simulate_prints_the_shock_log(tm
     assert cli.main(["simulate", str(hit), "--filter", "ekf"]) == 0
     out = capsys.readouterr().out
     assert "shock intervals: 1" in out and "rejected updates:" in out
+
+
+def test_the_cached_shock_draws_are_what_the_package_computes():
+    # data/results/shocks.csv (tools/results_shocks.py): rerun seed 1 of the detecting Case 5b and compare
+    from mwd import montecarlo
+
+    table = shocks.read_results()
+    stored = table[(table.label == "Case 5b, detection") & (table.seed == 1)].iloc[0]
+    row, _ = montecarlo.draw(shocks.job_scenario("case5b_detect", None), "ekf", 1)
+    for k, v in row.items():
+        if k in montecarlo.MACHINE_COLUMNS or k in ("divergence",):
+            continue
+        assert stored[k] == v, k
