@@ -1312,6 +1312,8 @@ def td_scatter_figure(errors_ne, ellipses, title=""):
     ax.legend(fontsize=7, loc="upper left")
     if title:
         ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def shock_figure(errors, window, intervals=(), title=""):
