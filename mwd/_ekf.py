@@ -52,14 +52,17 @@ def _cholesky(A, L):
 @njit(cache=True)
 def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
             qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
-            out_nis, out_cov):
+            out_nis, out_cov, pred_q, pred_v, pred_pos, pred_bg, pred_ba, pred_P, pred_phi):
     """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
     ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
     :class:`mwd.updates.EpochTable` of the epochs. ``out_nis`` (n, K): the NIS
     of each kind's block of the stacked innovation (left as it is where the
     kind had no update); ``out_cov`` (n, 15, 15) the covariance after each
-    epoch, or (0, 15, 15) for none. Returns ``(-1, 0)`` on
+    epoch, or (0, 15, 15) for none. ``pred_q`` ... ``pred_ba`` (n, .), ``pred_P``
+    and ``pred_phi`` (n, 15, 15): the predicted state and covariance of each
+    epoch and the transition matrix of its prediction, for the smoother (or
+    arrays of 0 rows for none). Returns ``(-1, 0)`` on
     success, or ``(epoch, stage)`` where the covariance stopped being
     positive definite: stage 0 the innovation covariance of the epoch's
     update, 1 the covariance after it.
@@ -145,6 +148,10 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             P[a, a] += qdiag[a] * T
         P[:, :] = 0.5 * (P + P.T)
         k_prev = k
+        if pred_P.shape[0] > 0:
+            pred_q[j], pred_v[j], pred_pos[j], pred_bg[j], pred_ba[j] = q[0], v[0], pos[0], bg[0], ba[0]
+            pred_P[j] = P
+            pred_phi[j] = Phi
         # ---- the epoch's updates, stacked in the order of the kinds
         nu_ = 0
         m = 0

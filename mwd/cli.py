@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import files, imu, kinematics, magnetics, metrics, paths, plan_file, plots, scenarios, survey
+from . import files, imu, kinematics, magnetics, metrics, paths, plan_file, plots, scenarios, survey, survey_table
 from .earth import SurfaceLocation
 from .filters import STATE_NAMES
 from .units import DEG, LENGTH_UNIT
@@ -85,7 +85,7 @@ def _check_finite(frame, path, same_rows=True):
 
 def _cmd_survey(args):
     tie_on = _floats(args.tie_on, 3, "--tie-on") if args.tie_on is not None else None
-    s = survey.read_survey_csv(args.file, units=args.units, tie_on=tie_on)
+    s = survey.read_survey_csv(args.file, units=args.units, tie_on=tie_on, solution=args.solution)
     tool_length = args.tool_length
     if args.method == "mercury" and tool_length is None:
         tool_length = survey.MERCURY_TOOL_LENGTH[args.units]
@@ -221,7 +221,7 @@ def _run_scenario(scn, args):
     else:
         progress = None
     try:
-        return scenarios.run(scn, args.filter, seed=args.seed, progress=progress)
+        return scenarios.run(scn, args.filter, seed=args.seed, progress=progress, smooth=args.out is not None)
     finally:
         if bar is not None:
             bar.close()
@@ -246,6 +246,8 @@ def _cmd_simulate(args):
         files.check_input_file(args.file, "scenario file")
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed: {args.seed} must be a non-negative integer")
+    if args.survey_step is not None and not (args.survey_step > 0 and np.isfinite(args.survey_step)):
+        raise ValueError(f"--survey-step: {args.survey_step:g} must be a positive number of metres")
     scn = scenarios.load_scenario(args.file)
     folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
     with folder as out:
@@ -255,6 +257,7 @@ def _cmd_simulate(args):
         if out is not None:
             out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
             out.write_csv("estimates.csv", _estimates_frame(res))
+            out.write_csv("survey.csv", survey_table.run_survey(res, args.survey_step))
             try:
                 for p in plots.save_result_figures(res, out.staging):
                     out.add(Path(p).name)
@@ -324,6 +327,8 @@ def build_parser():
     s.add_argument("--step", type=float, help="resample every STEP along the minimum-curvature arcs")
     s.add_argument("--tie-on", metavar="TVD,NORTH,EAST",
                    help="position of the first station (default TVD = its MD, North = East = 0)")
+    s.add_argument("--solution", help="the rows of one solution of a file with a solution column "
+                   "(survey.csv of simulate: forward, smoothed)")
     s.add_argument("--tool-length", type=float,
                    help="survey-tool length for --method mercury (default 15 ft / 4.572 m)")
     s.set_defaults(run=_cmd_survey)
@@ -366,7 +371,9 @@ def build_parser():
     si.add_argument("file", help="scenario YAML (or a name such as case1)")
     si.add_argument("--filter", choices=("ukf", "ekf"), default="ukf", help="navigation filter (default ukf)")
     si.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
-    si.add_argument("--out", help="folder for rms.csv, estimates.csv and the figures")
+    si.add_argument("--out", help="folder for rms.csv, estimates.csv, survey.csv and the figures")
+    si.add_argument("--survey-step", type=float,
+                    help="survey.csv: a row every SURVEY_STEP m of MD besides the stations")
     si.set_defaults(run=_cmd_simulate)
 
     mc = sub.add_parser("montecarlo", help="many draws of a scenario (Dask): RMS spread, NEES and NIS")

@@ -44,6 +44,7 @@ import numpy as np
 from . import _ekf, attitude, earth
 from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, tool_angles_batch
 from .aiding import Measurements
+from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
 from .updates import KIND_NAMES, origin_frame, tabulate, updates_at
@@ -159,6 +160,8 @@ class Estimates:
     nis: np.ndarray | None = None
     #: (n, 15, 15) covariance after each epoch's update, when :func:`run_filter` was asked for it
     cov: np.ndarray | None = None
+    #: what the smoother needs (:class:`mwd.smoother.ForwardMoments`), when :func:`run_filter` was asked for it
+    moments: object = None
 
 
 def _chol(P, t, what):
@@ -192,6 +195,8 @@ class UKF:
     """The thesis' 15-state UKF with the mechanization as its process model."""
 
     name = "ukf"
+    #: keep the cross-covariance of each prediction in ``link`` (for the smoother)
+    keep_link = False
 
     def __init__(self, x0: NavStates, fcfg: FilterConfig):
         self.x = x0.copy()
@@ -214,12 +219,14 @@ class UKF:
         return xbar, r, (r * self.Wc[:, None]).T @ r
 
     def predict(self, dtheta, dv, dt, pdth, pdv, t):
-        _, X = self._sigma()
+        d, X = self._sigma()
         m = len(X)
         pth = np.tile(pdth, (m, 1))
         pv = np.tile(pdv, (m, 1))
         propagate_batch(X.q, X.v, X.pos, pth, pv, dtheta, dv, dt, X.bg, X.ba)
-        self.x, _, P = self._mean_cov(X)
+        self.x, r, P = self._mean_cov(X)
+        if self.keep_link:
+            self.link = cross_covariance(d, r, self.Wc)
         self.P = P + self.cfg.Q(dt * dtheta.shape[0])
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
@@ -276,6 +283,8 @@ class EKF:
     """15-state error-state EKF with the same measurements and mechanization."""
 
     name = "ekf"
+    #: keep the transition matrix of each prediction in ``link`` (for the smoother)
+    keep_link = False
 
     def __init__(self, x0: NavStates, fcfg: FilterConfig, coupling: str = "mid", compiled: bool = True):
         """``coupling``: the attitude that resolves the cycle's specific force and biases in F,
@@ -327,6 +336,8 @@ class EKF:
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
         Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
+        if self.keep_link:
+            self.link = Phi
         self.P = Phi @ self.P @ Phi.T + self.cfg.Q(T)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
@@ -375,7 +386,8 @@ def kind_nis(nu, S, sizes):
     return out
 
 
-def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False) -> Estimates:
+def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False,
+               smooth=False) -> Estimates:
     """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
@@ -383,11 +395,14 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     one measurement. The estimates carry the NIS of each update kind at each
     epoch (:attr:`Estimates.nis`, from the block of the stacked innovation
     that is the kind's) and, with ``full_cov``, the whole covariance after
-    each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); neither changes the
-    filter's arithmetic.
+    each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); with ``smooth`` also
+    the predicted moments and the link between epochs that
+    :func:`mwd.smoother.smooth` needs (:attr:`Estimates.moments`, 5.5 kB an
+    epoch with the covariances). None of these changes the filter's arithmetic.
     """
+    full_cov = full_cov or smooth
     if isinstance(filt, EKF) and filt.compiled:
-        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov)
+        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     table = tabulate(meas, epochs, meas.config)
@@ -399,6 +414,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     out_s = np.empty((n, N_STATES))
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n, N_STATES, N_STATES)) if full_cov else None
+    mom = ForwardMoments.empty(n, "cross" if isinstance(filt, UKF) else "transition", out_cov) if smooth else None
+    filt.keep_link = smooth
     k_prev = k_start
     counts = {}
     for i, j in enumerate(epochs):
@@ -406,6 +423,11 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         # increments k_prev .. k-1 take the state from sample k_prev to sample k
         pd = (imu.dtheta[k_prev - 1], imu.dv[k_prev - 1]) if k_prev > 0 else (np.zeros(3), np.zeros(3))
         filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j])
+        if smooth:
+            x = filt.x
+            mom.q_pred[i], mom.v_pred[i], mom.pos_pred[i], mom.bg_pred[i], mom.ba_pred[i] = \
+                x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
+            mom.P_pred[i], mom.link[i] = filt.P, filt.link
         ups = updates_at(table, i, filt.x, origin)
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
@@ -421,14 +443,14 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
-    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov)
+    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov, mom)
 
 
 #: epochs per call of the compiled EKF loop (the progress callback runs between calls)
 EKF_CHUNK = 2000
 
 
-def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False):
+def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False, smooth=False):
     fc = filt.cfg
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
@@ -440,6 +462,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     counts = np.zeros(len(KIND_NAMES), np.int64)
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n if full_cov else 0, N_STATES, N_STATES))
+    mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov)
+    pred = (mom.q_pred, mom.v_pred, mom.pos_pred, mom.bg_pred, mom.ba_pred, mom.P_pred, mom.link)
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
     k_prev = k_start
@@ -450,7 +474,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
             tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
-            out_cov[sl] if full_cov else out_cov)
+            out_cov[sl] if full_cov else out_cov, *(o[sl] for o in pred))
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -460,7 +484,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
         if progress is not None:
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
-    return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None)
+    return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None, mom if smooth else None)
 
 
 # --------------------------------------------------------------------------

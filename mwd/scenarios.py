@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import sensors, strapdown
+from . import sensors, smoother, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .units import DEG, G0, wrap_pi
@@ -291,6 +291,10 @@ class Result:
     errors: object
     rms: object
     timings: dict = field(default_factory=dict)
+    #: the smoothed estimates (:func:`mwd.smoother.smooth`), their errors and RMS, when :func:`run` was asked
+    smoothed: filters.Estimates | None = None
+    smoothed_errors: object = None
+    smoothed_rms: object = None
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
@@ -330,14 +334,16 @@ def vibration_truth(scn: Scenario, measured):
 
 
 def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
-        full_cov=False) -> Result:
+        full_cov=False, smooth=False) -> Result:
     """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
 
     ``filter_options``: keyword arguments for the filter's constructor (e.g.
     ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`). ``shared``: the
     scenario's :func:`error_free` part, computed once for many seeds (the
     run is the same, bit for bit). ``full_cov``: keep the filter's whole
-    covariance at every epoch (:attr:`mwd.filters.Estimates.cov`).
+    covariance at every epoch (:attr:`mwd.filters.Estimates.cov`). ``smooth``: also
+    the definitive estimates of the Rauch-Tung-Striebel smoother (:mod:`mwd.smoother`)
+    in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same.
     """
     if filter_name not in ("ukf", "ekf"):
         raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
@@ -369,10 +375,19 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     t0 = time.perf_counter()
     filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
-    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
+    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov,
+                             smooth=smooth)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
-    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
+    res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
+    if smooth:
+        t0 = time.perf_counter()
+        res.smoothed = smoother.smooth(est)
+        timings["smoother"] = time.perf_counter() - t0
+        res.smoothed_errors = metrics.navigation_errors(ref, res.smoothed,
+                                                        vibration_velocity=vibration_truth(scn, measured))
+        res.smoothed_rms = metrics.rms(res.smoothed_errors)
+    return res
 
 
 def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):

@@ -443,20 +443,47 @@ class Survey:
         )
 
 
-def read_survey_csv(path, units="m", tie_on=None) -> Survey:
+def read_survey_csv(path, units="m", tie_on=None, solution=None) -> Survey:
     """Read a CSV listing with columns MD, Inc, Azi (degrees; MD in ``units``).
 
     Column names are matched ignoring case and surrounding spaces; other
     columns are ignored (see :func:`mwd.files.read_csv_columns`; rows are
-    data rows counted from 1). Raises :class:`SurveyError` naming the file,
-    row and column of the first problem.
+    data rows counted from 1). A file with a ``solution`` column (the
+    ``survey.csv`` of ``simulate``) holds several surveys: ``solution`` names
+    the one to read, and a file of several solutions needs it. Raises
+    :class:`SurveyError` naming the file, row and column of the first problem.
     """
     check_length_units(units)
     try:
         values = read_csv_columns(path, SURVEY_COLUMNS)
     except ValueError as exc:
         raise SurveyError(str(exc)) from None
+    labels = _solution_labels(path)
+    if labels is None and solution is not None:
+        raise SurveyError(f"{path}: no solution column, so there is no solution {solution!r} to choose")
+    if labels is not None:
+        if labels.size != values["MD"].size:
+            raise SurveyError(f"{path}: column solution has {labels.size} rows, MD has {values['MD'].size}")
+        names = list(dict.fromkeys(labels))
+        if solution is None and len(names) > 1:
+            raise SurveyError(f"{path}: {len(names)} solutions ({', '.join(names)}); choose one with --solution")
+        if solution is not None and solution not in names:
+            raise SurveyError(f"{path}: no solution {solution!r} (found: {', '.join(names) or 'none'})")
+        keep = labels == (solution if solution is not None else names[0]) if names else np.ones(0, bool)
+        values = {k: v[keep] for k, v in values.items()}
     return Survey.from_degrees(values["MD"], values["Inc"], values["Azi"], units, tie_on, source=str(path))
+
+
+def _solution_labels(path):
+    """The ``solution`` column of a CSV file as strings (n,), or None if it has none (names as in
+    :func:`mwd.files.read_csv_columns`: case and surrounding spaces ignored)."""
+    frame = pd.read_csv(path, usecols=lambda c: str(c).strip().lower() == "solution", dtype=str,
+                        keep_default_na=False, skip_blank_lines=True, encoding="utf-8-sig")
+    if frame.shape[1] == 0:
+        return None
+    if frame.shape[1] > 1:
+        raise SurveyError(f"{path}: {frame.shape[1]} columns name column solution; keep one")
+    return frame.iloc[:, 0].str.strip().to_numpy()
 
 
 def write_survey_csv(survey_or_frame, path, float_format="%.6f"):

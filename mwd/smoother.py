@@ -1,0 +1,197 @@
+r"""The definitive survey: a Rauch-Tung-Striebel smoother on the filter epochs (Rauch et al. 1965; Särkkä 2008).
+
+The forward filters of :mod:`mwd.filters` give at each 1 Hz epoch ``k`` the
+estimate from the data up to ``k``. The smoother gives the estimate from all
+the data of the run, past and future, by one backward sweep over what the
+forward pass kept (:func:`mwd.filters.run_filter` with ``smooth=True``):
+
+* the predicted state :math:`\hat x_{k+1|k}` and covariance :math:`P_{k+1|k}`,
+* the filtered state :math:`\hat x_{k|k}` and covariance :math:`P_{k|k}`,
+* the link between the two epochs: for the EKF the one-epoch error-state
+  transition :math:`\Phi_{k+1}` (the matrix its covariance prediction used);
+  for the UKF the cross-covariance of the sigma points of the prediction,
+
+  .. math::
+
+     C_{k+1} = \sum_i W^c_i \, \delta_i \, (\mathcal X_i^{k+1} \boxminus \hat x_{k+1|k})^T,
+
+  with :math:`\delta_i` the sigma-point deviations about :math:`\hat x_{k|k}`
+  and :math:`\mathcal X_i^{k+1}` those points propagated through the
+  mechanization (the unscented RTS smoother, Särkkä 2008).
+
+With :math:`C_{k+1} = P_{k|k}\Phi_{k+1}^T` for the EKF, both smoothers are the
+same recursion, from :math:`\hat x^s_{n-1} = \hat x_{n-1|n-1}`,
+:math:`P^s_{n-1} = P_{n-1|n-1}` backwards:
+
+.. math::
+
+   G_k &= C_{k+1} P_{k+1|k}^{-1}, \\
+   \hat x^s_k &= \hat x_{k|k} \boxplus
+       G_k \left(\hat x^s_{k+1} \boxminus \hat x_{k+1|k}\right), \\
+   P^s_k &= P_{k|k} + G_k \left(P^s_{k+1} - P_{k+1|k}\right) G_k^T .
+
+The states are the full navigation states; :math:`\boxplus` and
+:math:`\boxminus` are the filters' own (:func:`mwd.filters.boxplus`,
+:func:`mwd.filters.boxminus`): the attitude is corrected multiplicatively, by
+the rotation vector of the smoothed error about the filtered attitude, as the
+forward filters correct it after an update. The smoothed covariance is that of
+the error about the smoothed state, first order in the correction (the change
+of the attitude error's frame by the correction itself is left out).
+
+Why the epochs and not the IMU samples: between two epochs the forward
+filter has no measurement, so its estimate in between is the prediction
+from the last epoch; the smoother needs only what the forward pass computed
+at the epochs, and the backward sweep never runs the mechanization again.
+Its cost is one 15 x 15 solve per epoch; its memory three 15 x 15 matrices and
+a predicted state per epoch (5.5 kB; 30 MB for the thesis' 5,500 epochs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: the two links between epochs: the EKF's transition matrix, the UKF's cross-covariance
+LINKS = ("transition", "cross")
+
+
+@dataclass
+class ForwardMoments:
+    """What the forward pass keeps for the smoother, at each of its ``n`` epochs (SI units).
+
+    Attributes
+    ----------
+    link_kind : {"transition", "cross"}
+        What ``link`` holds.
+    q_pred, v_pred, pos_pred, bg_pred, ba_pred : arrays (n, 4), (n, 3) x 4
+        The predicted state of each epoch, before its update (quaternion,
+        ENU velocity, latitude/longitude (rad) and height (m), biases).
+    P_pred : array (n, 15, 15)
+        Its covariance.
+    P_filt : array (n, 15, 15)
+        The covariance after the epoch's update.
+    link : array (n, 15, 15)
+        ``transition``: the error-state transition from the epoch before to
+        this one; ``cross``: the cross-covariance of the error at the epoch
+        before with the predicted error at this one (row: the epoch before).
+        Row 0 links the initial state and is not used.
+    """
+
+    link_kind: str
+    q_pred: np.ndarray
+    v_pred: np.ndarray
+    pos_pred: np.ndarray
+    bg_pred: np.ndarray
+    ba_pred: np.ndarray
+    P_pred: np.ndarray
+    P_filt: np.ndarray
+    link: np.ndarray
+
+    @classmethod
+    def empty(cls, n, link_kind, P_filt):
+        """Room for ``n`` epochs, the filtered covariances in ``P_filt`` (n, 15, 15)."""
+        if link_kind not in LINKS:
+            raise ValueError(f"link_kind: {link_kind!r} must be one of {LINKS}")
+        m = np.empty
+        return cls(link_kind, m((n, 4)), m((n, 3)), m((n, 3)), m((n, 3)), m((n, 3)), m((n, 15, 15)), P_filt,
+                   m((n, 15, 15)))
+
+    @property
+    def nbytes(self):
+        """Bytes held."""
+        return sum(getattr(self, k).nbytes for k in ("q_pred", "v_pred", "pos_pred", "bg_pred", "ba_pred",
+                                                      "P_pred", "P_filt", "link"))
+
+
+def cross_covariance(d, r, Wc):
+    """The unscented cross-covariance ``sum_i Wc_i d_i r_i^T`` (m, m) of two sets of sigma-point deviations.
+
+    ``d`` (2m+1, m): the sigma points' deviations from the mean they were drawn about;
+    ``r`` (2m+1, m): their images' deviations from the images' mean; ``Wc`` (2m+1,) the
+    covariance weights (:func:`mwd.filters.merwe_weights`).
+    """
+    return (np.asarray(d, float) * np.asarray(Wc, float)[:, None]).T @ np.asarray(r, float)
+
+
+def rts(x_filt, P_filt, x_pred, P_pred, link, link_kind="transition", plus=None, minus=None):
+    """The Rauch-Tung-Striebel recursion of the module docstring, on any state with ``plus`` and ``minus``.
+
+    Parameters
+    ----------
+    x_filt, x_pred : sequences of ``n`` states
+        Filtered and predicted states of each epoch (vectors, or whatever
+        ``plus`` and ``minus`` take).
+    P_filt, P_pred, link : arrays (n, m, m)
+        Filtered and predicted covariances and the link of each epoch to the
+        one before (``link[0]`` is not used).
+    link_kind : {"transition", "cross"}
+        ``link`` is the transition ``Phi_k`` (then ``C_k = P_{k-1|k-1} Phi_k^T``)
+        or the cross-covariance ``C_k`` itself.
+    plus, minus : callables, optional
+        ``plus(x, d)`` and ``minus(x1, x0)``; default vector addition and
+        subtraction.
+
+    Returns
+    -------
+    xs : list of ``n`` states
+        The smoothed states.
+    Ps : array (n, m, m)
+        Their covariances.
+    G : array (n, m, m)
+        The smoother gains (``G[n-1]`` is zero).
+    """
+    if link_kind not in LINKS:
+        raise ValueError(f"link_kind: {link_kind!r} must be one of {LINKS}")
+    plus = plus or (lambda x, d: x + d)
+    minus = minus or (lambda x1, x0: x1 - x0)
+    P_filt = np.asarray(P_filt, float)
+    P_pred = np.asarray(P_pred, float)
+    link = np.asarray(link, float)
+    n = P_filt.shape[0]
+    xs = [None] * n
+    Ps = np.empty_like(P_filt)
+    G = np.zeros_like(P_filt)
+    xs[n - 1] = x_filt[n - 1]
+    Ps[n - 1] = P_filt[n - 1]
+    for k in range(n - 2, -1, -1):
+        C = P_filt[k] @ link[k + 1].T if link_kind == "transition" else link[k + 1]
+        Gk = np.linalg.solve(P_pred[k + 1], C.T).T  # P_pred symmetric
+        xs[k] = plus(x_filt[k], Gk @ minus(xs[k + 1], x_pred[k + 1]))
+        P = P_filt[k] + Gk @ (Ps[k + 1] - P_pred[k + 1]) @ Gk.T
+        Ps[k] = 0.5 * (P + P.T)
+        G[k] = Gk
+    return xs, Ps, G
+
+
+def smooth(est):
+    """The smoothed estimates of a forward run kept with ``smooth=True``.
+
+    Parameters
+    ----------
+    est : mwd.filters.Estimates
+        Output of :func:`mwd.filters.run_filter` with ``smooth=True`` (its
+        :attr:`~mwd.filters.Estimates.moments`).
+
+    Returns
+    -------
+    mwd.filters.Estimates
+        The same epochs with the smoothed states, standard deviations and
+        covariances (``cov``); no NIS and no moments.
+    """
+    from .filters import Estimates, NavStates, boxminus, boxplus
+
+    m = est.moments
+    if m is None:
+        raise ValueError("estimates: no forward moments kept; run the filter with smooth=True")
+    n = est.t.size
+    xf = [NavStates(est.q[k:k + 1], est.v[k:k + 1], est.pos[k:k + 1], est.bg[k:k + 1], est.ba[k:k + 1])
+          for k in range(n)]
+    xp = [NavStates(m.q_pred[k:k + 1], m.v_pred[k:k + 1], m.pos_pred[k:k + 1], m.bg_pred[k:k + 1],
+                    m.ba_pred[k:k + 1]) for k in range(n)]
+    xs, Ps, _ = rts(xf, m.P_filt, xp, m.P_pred, m.link, m.link_kind,
+                    lambda x, d: boxplus(x, d[None, :]), lambda x1, x0: boxminus(x1, x0)[0])
+    cat = lambda name: np.concatenate([getattr(x, name) for x in xs])  # noqa: E731
+    sigma = np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))
+    return Estimates(est.t.copy(), cat("q"), cat("v"), cat("pos"), cat("bg"), cat("ba"), sigma, list(est.updates),
+                     None, Ps)
