@@ -1235,3 +1235,36 @@ def nees_figure(average, groups=("position", "velocity", "attitude", "heading"),
         axs[0, 0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outages=(), title=""):
+    """Forward and smoothed position errors with their 1-sigma bands over a time window (s).
+
+    ``errors``, ``errors_smoothed``: :func:`mwd.metrics.navigation_errors` of the
+    forward and the smoothed estimates; ``sigma``, ``sigma_smoothed`` (n, 15) their
+    standard deviations (:attr:`mwd.filters.Estimates.sigma`, East, North, Up first);
+    ``window`` (t0, t1) s; ``outages`` shaded. One panel each for North, East and
+    height; the bands are +-1 sigma about zero.
+    """
+    import matplotlib.pyplot as plt
+
+    t = errors.t_s.to_numpy()
+    m = (t >= window[0]) & (t <= window[1])
+    fig, axs = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for ax, col, j, name in zip(axs, ("lat_m", "lon_m", "height_m"), (1, 0, 2), ("north", "east", "height")):
+        s_f, s_s = sigma[m, j], sigma_smoothed[m, j]
+        ax.fill_between(t[m], -s_f, s_f, color="C0", alpha=0.15, lw=0, label="forward ±1σ")
+        ax.fill_between(t[m], -s_s, s_s, color="C1", alpha=0.35, lw=0, label="smoothed ±1σ")
+        ax.plot(t[m], errors[col].to_numpy()[m], color="C0", lw=1.0, label="forward error")
+        ax.plot(t[m], errors_smoothed[col].to_numpy()[m], color="C1", lw=1.0, ls="--", label="smoothed error")
+        for a, b in outages:
+            if b > window[0] and a < window[1]:
+                ax.axvspan(a, b, color="0.85", zorder=0)
+        ax.set_ylabel(f"{name} error (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8, ncol=4)
+    axs[-1].set_xlabel("time (s)")
+    if title:
+        axs[0].set_title(title)
+    fig.tight_layout()
+    return fig

@@ -195,3 +195,51 @@ def smooth(est):
     sigma = np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))
     return Estimates(est.t.copy(), cat("q"), cat("v"), cat("pos"), cat("bg"), cat("ba"), sigma, list(est.updates),
                      None, Ps)
+
+
+#: the position columns of the error tables (:data:`mwd.metrics.RMS_COLUMNS`): North, East, height (m)
+POSITION_COLUMNS = ("lat_m", "lon_m", "height_m")
+
+
+def rms_ratios(results):
+    """Forward and smoothed position RMS over the run, and their ratio, of runs made with ``smooth=True``.
+
+    ``results``: :class:`mwd.scenarios.Result` objects. Returns a DataFrame, one
+    row per run (``case``, ``filter``, ``seed``), columns ``forward_<c>``,
+    ``smoothed_<c>`` (m) and ``ratio_<c>`` for ``c`` in :data:`POSITION_COLUMNS`.
+    """
+    import pandas as pd
+
+    rows = []
+    for r in results:
+        if r.smoothed_rms is None:
+            raise ValueError(f"results: the run of {r.scenario.name} seed {r.seed} was made without smooth=True")
+        row = {"case": r.scenario.name, "filter": r.filter_name.upper(), "seed": int(r.seed)}
+        for c in POSITION_COLUMNS:
+            f, s = float(r.rms[c]), float(r.smoothed_rms[c])
+            row.update({f"forward_{c}": f, f"smoothed_{c}": s, f"ratio_{c}": s / f})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def depth_error_floor(res):
+    """RMS over the run (m) of the position error that the depth error alone makes, North, East, height.
+
+    The aiding's station coordinates and CUPTs put the tool at the measured
+    depth, ``MD + dMD``: along the path's tangent (Inc, Azi) at the epoch that
+    is ``dMD (sin I cos A, sin I sin A, cos I)`` in North, East, TVD. No state
+    of the filters holds ``dMD``, so neither the forward filter nor the smoother
+    removes it. Returns a Series indexed by :data:`POSITION_COLUMNS`.
+    """
+    import pandas as pd
+
+    from .survey import direction_nev
+
+    t = res.estimates.t
+    meas = res.measurements
+    j = np.searchsorted(meas.t, t - 1e-9)
+    k = meas.k[j]
+    d_md = meas.md[j] - res.ref.md[k]
+    nev = d_md[:, None] * direction_nev(res.ref.inc[k], res.ref.azi[k])
+    e = np.column_stack([nev[:, 0], nev[:, 1], -nev[:, 2]])
+    return pd.Series(np.sqrt(np.mean(e**2, axis=0)), index=list(POSITION_COLUMNS))
