@@ -43,7 +43,7 @@ filter has no measurement, so its estimate in between is the prediction
 from the last epoch; the smoother needs only what the forward pass computed
 at the epochs, and the backward sweep never runs the mechanization again.
 Its cost is one 15 x 15 solve per epoch; its memory three 15 x 15 matrices and
-a predicted state per epoch (5.5 kB; 30 MB for the thesis' 5,500 epochs).
+a predicted state per epoch (5.5 kB: 20 MB for an hour of 1 Hz epochs).
 """
 
 from __future__ import annotations
