@@ -1237,14 +1237,15 @@ def nees_figure(average, groups=("position", "velocity", "attitude", "heading"),
     return fig
 
 
-def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outages=(), title=""):
+def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outages=(), title="", linthresh=None):
     """Forward and smoothed position errors with their 1-sigma bands over a time window (s).
 
     ``errors``, ``errors_smoothed``: :func:`mwd.metrics.navigation_errors` of the
     forward and the smoothed estimates; ``sigma``, ``sigma_smoothed`` (n, 15) their
     standard deviations (:attr:`mwd.filters.Estimates.sigma`, East, North, Up first);
     ``window`` (t0, t1) s; ``outages`` shaded. One panel each for North, East and
-    height; the bands are +-1 sigma about zero.
+    height; the bands are +-1 sigma about zero. ``linthresh`` (m): a symmetric-logarithmic
+    error axis, linear within +-``linthresh``, for errors of centimetres and metres in one panel.
     """
     import matplotlib.pyplot as plt
 
@@ -1261,10 +1262,12 @@ def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outa
             if b > window[0] and a < window[1]:
                 ax.axvspan(a, b, color="0.85", zorder=0)
         ax.set_ylabel(f"{name} error (m)")
+        if linthresh is not None:
+            ax.set_yscale("symlog", linthresh=linthresh)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8, ncol=4)
+    axs[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.02), fontsize=8, ncol=4, frameon=False)
     axs[-1].set_xlabel("time (s)")
     if title:
-        axs[0].set_title(title)
+        fig.suptitle(title)
     fig.tight_layout()
     return fig

@@ -111,10 +111,12 @@ def short_runs(short_scenario):
     return {f: scenarios.run(scn, f, seed=2, shared=shared, smooth=True) for f in ("ekf", "ukf")}
 
 
-def test_smoothing_leaves_the_forward_run_alone(short_scenario, short_runs):
-    r = scenarios.run(short_runs["ekf"].scenario, "ekf", seed=2)
-    np.testing.assert_array_equal(r.estimates.pos, short_runs["ekf"].estimates.pos)
-    np.testing.assert_array_equal(r.estimates.sigma, short_runs["ekf"].estimates.sigma)
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
+def test_smoothing_leaves_the_forward_run_alone(short_runs, name):
+    r = scenarios.run(short_runs[name].scenario, name, seed=2)
+    np.testing.assert_array_equal(r.estimates.pos, short_runs[name].estimates.pos)
+    np.testing.assert_array_equal(r.estimates.sigma, short_runs[name].estimates.sigma)
+    assert r.estimates.moments is None and r.smoothed is None
 
 
 @pytest.mark.parametrize("name", ["ekf", "ukf"])
