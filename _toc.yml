@@ -17,6 +17,7 @@ parts:
       - file: book/ch05_2_ekf_comparison
       - file: book/ch06_conclusions
       - file: book/ch07_1_survey_baseline
+      - file: book/ch07_2_ins_survey
       - file: book/ch08_2_shocks
   - caption: Back matter
     chapters:

@@ -44,6 +44,7 @@ import numpy as np
 from . import _ekf, attitude, earth
 from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, tool_angles_batch
 from .aiding import Measurements
+from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
 from .updates import KIND_NAMES, origin_frame, tabulate, updates_at
@@ -161,6 +162,8 @@ class Estimates:
     cov: np.ndarray | None = None
     #: (n, K) updates of each kind that the innovation gate rejected (:func:`run_filter` with ``gate``)
     rejected: np.ndarray | None = None
+    #: what the smoother needs (:class:`mwd.smoother.ForwardMoments`), when :func:`run_filter` was asked for it
+    moments: object = None
 
 
 def _chol(P, t, what):
@@ -194,6 +197,8 @@ class UKF:
     """The thesis' 15-state UKF with the mechanization as its process model."""
 
     name = "ukf"
+    #: keep the cross-covariance of each prediction in ``link`` (for the smoother)
+    keep_link = False
 
     def __init__(self, x0: NavStates, fcfg: FilterConfig):
         self.x = x0.copy()
@@ -216,12 +221,14 @@ class UKF:
         return xbar, r, (r * self.Wc[:, None]).T @ r
 
     def predict(self, dtheta, dv, dt, pdth, pdv, t):
-        _, X = self._sigma()
+        d, X = self._sigma()
         m = len(X)
         pth = np.tile(pdth, (m, 1))
         pv = np.tile(pdv, (m, 1))
         propagate_batch(X.q, X.v, X.pos, pth, pv, dtheta, dv, dt, X.bg, X.ba)
-        self.x, _, P = self._mean_cov(X)
+        self.x, r, P = self._mean_cov(X)
+        if self.keep_link:
+            self.link = cross_covariance(d, r, self.Wc)
         self.P = P + self.cfg.Q(dt * dtheta.shape[0])
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
@@ -294,6 +301,8 @@ class EKF:
     """15-state error-state EKF with the same measurements and mechanization."""
 
     name = "ekf"
+    #: keep the transition matrix of each prediction in ``link`` (for the smoother)
+    keep_link = False
 
     def __init__(self, x0: NavStates, fcfg: FilterConfig, coupling: str = "mid", compiled: bool = True):
         """``coupling``: the attitude that resolves the cycle's specific force and biases in F,
@@ -345,6 +354,8 @@ class EKF:
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
         Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
+        if self.keep_link:
+            self.link = Phi
         self.P = Phi @ self.P @ Phi.T + self.cfg.Q(T)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
@@ -404,7 +415,7 @@ def kind_nis(nu, S, sizes):
 
 
 def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False,
-               inflate=None, gate=None, gate_inflate=None, max_consecutive=3) -> Estimates:
+               smooth=False, inflate=None, gate=None, gate_inflate=None, max_consecutive=3) -> Estimates:
     """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
@@ -412,8 +423,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     one measurement. The estimates carry the NIS of each update kind at each
     epoch (:attr:`Estimates.nis`, from the block of the stacked innovation
     that is the kind's) and, with ``full_cov``, the whole covariance after
-    each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); neither changes the
-    filter's arithmetic.
+    each epoch (:attr:`Estimates.cov`, 1.8 kB an epoch); with ``smooth`` also
+    the predicted moments and the link between epochs that
+    :func:`mwd.smoother.smooth` needs (:attr:`Estimates.moments`, 5.5 kB an
+    epoch with the covariances). None of these changes the filter's arithmetic.
 
     Shock recovery (:mod:`mwd.shocks`; both None: off): ``inflate`` (n, 15)
     variances added to the covariance after the prediction of each of the
@@ -426,9 +439,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     rejected at ``max_consecutive`` epochs in a row passes the gate at the
     next.
     """
+    full_cov = full_cov or smooth
     if isinstance(filt, EKF) and filt.compiled:
-        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, inflate, gate, gate_inflate,
-                                 max_consecutive)
+        return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth, inflate, gate,
+                                 gate_inflate, max_consecutive)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     _check_recovery(inflate, gate, n, gate_inflate)
@@ -444,6 +458,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     out_s = np.empty((n, N_STATES))
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n, N_STATES, N_STATES)) if full_cov else None
+    mom = ForwardMoments.empty(n, "cross" if isinstance(filt, UKF) else "transition", out_cov) if smooth else None
+    filt.keep_link = smooth
     k_prev = k_start
     counts = {}
     for i, j in enumerate(epochs):
@@ -456,6 +472,11 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         if pending:
             filt.P = filt.P + np.diag(gate_inflate)
             pending = False
+        if smooth:
+            x = filt.x
+            mom.q_pred[i], mom.v_pred[i], mom.pos_pred[i], mom.bg_pred[i], mom.ba_pred[i] = \
+                x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
+            mom.P_pred[i], mom.link[i] = filt.P, filt.link
         ups = updates_at(table, i, filt.x, origin)
         if gate is not None and ups:
             kept = []
@@ -484,7 +505,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
-    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov, out_rej)
+    return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov,
+                     rejected=out_rej, moments=mom)
 
 
 def _check_recovery(inflate, gate, n, gate_inflate=None):
@@ -500,8 +522,8 @@ def _check_recovery(inflate, gate, n, gate_inflate=None):
 EKF_CHUNK = 2000
 
 
-def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False, inflate=None,
-                      gate=None, gate_inflate=None, max_consecutive=3):
+def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False, smooth=False,
+                      inflate=None, gate=None, gate_inflate=None, max_consecutive=3):
     fc = filt.cfg
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
@@ -519,6 +541,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     counts = np.zeros(len(KIND_NAMES), np.int64)
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n if full_cov else 0, N_STATES, N_STATES))
+    mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov)
+    pred = (mom.q_pred, mom.v_pred, mom.pos_pred, mom.bg_pred, mom.ba_pred, mom.P_pred, mom.link)
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
     k_prev = k_start
@@ -529,8 +553,9 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
             tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
-            out_cov[sl] if full_cov else out_cov, infl[sl] if inflate is not None else infl, thresholds,
-            g_infl, int(max_consecutive), in_a_row, out_rej[sl])
+            out_cov[sl] if full_cov else out_cov, *(o[sl] for o in pred),
+            infl[sl] if inflate is not None else infl, thresholds, g_infl, int(max_consecutive), in_a_row,
+            out_rej[sl])
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -541,7 +566,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
     return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None,
-                     out_rej if gate is not None else None)
+                     rejected=out_rej if gate is not None else None, moments=mom if smooth else None)
 
 
 # --------------------------------------------------------------------------

@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import sensors, shocks, strapdown
+from . import sensors, shocks, smoother, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
@@ -310,6 +310,10 @@ class Result:
     timings: dict = field(default_factory=dict)
     #: what the shock detector did (:class:`mwd.shocks.ShockLog`), when the scenario turns it on
     shock_log: object = None
+    #: the smoothed estimates (:func:`mwd.smoother.smooth`), their errors and RMS, when :func:`run` was asked
+    smoothed: filters.Estimates | None = None
+    smoothed_errors: object = None
+    smoothed_rms: object = None
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
@@ -349,14 +353,16 @@ def vibration_truth(scn: Scenario, measured):
 
 
 def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
-        full_cov=False) -> Result:
+        full_cov=False, smooth=False) -> Result:
     """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
 
     ``filter_options``: keyword arguments for the filter's constructor (e.g.
     ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`). ``shared``: the
     scenario's :func:`error_free` part, computed once for many seeds (the
     run is the same, bit for bit). ``full_cov``: keep the filter's whole
-    covariance at every epoch (:attr:`mwd.filters.Estimates.cov`).
+    covariance at every epoch (:attr:`mwd.filters.Estimates.cov`). ``smooth``: also
+    the definitive estimates of the Rauch-Tung-Striebel smoother (:mod:`mwd.smoother`)
+    in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same.
     """
     if filter_name not in ("ukf", "ekf"):
         raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
@@ -393,11 +399,19 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     if det.active:
         filter_imu, recovery, spans = shock_recovery(scn, measured, meas, k0)
     est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov,
-                             **recovery)
+                             smooth=smooth, **recovery)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
     log = shock_log(spans, measured, est) if det.active else None
-    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, log)
+    res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, shock_log=log)
+    if smooth:
+        t0 = time.perf_counter()
+        res.smoothed = smoother.smooth(est)
+        timings["smoother"] = time.perf_counter() - t0
+        res.smoothed_errors = metrics.navigation_errors(ref, res.smoothed,
+                                                        vibration_velocity=vibration_truth(scn, measured))
+        res.smoothed_rms = metrics.rms(res.smoothed_errors)
+    return res
 
 
 def shock_recovery(scn: Scenario, measured, meas, k0):
