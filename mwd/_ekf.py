@@ -63,7 +63,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     epoch, or (0, 15, 15) for none. ``pred_q`` ... ``pred_ba`` (n, .), ``pred_P``
     and ``pred_phi`` (n, 15, 15): the predicted state and covariance of each
     epoch and the transition matrix of its prediction, for the smoother (or
-    arrays of 0 rows for none).     Shock recovery (:mod:`mwd.shocks`):
+    arrays of 0 rows for none). Shock recovery (:mod:`mwd.shocks`):
     ``infl`` (n, 15) variances added after each epoch's prediction, or
     (0, 15) for none; ``gate`` (K,) NIS thresholds per kind (``inf``: none):
     a kind whose block of the innovation exceeds its threshold is dropped
