@@ -78,7 +78,7 @@ class IMUData:
 def ideal_imu(ref: Reference) -> IMUData:
     """Error-free increments that reproduce ``ref`` through :func:`mwd.strapdown.mechanize`."""
     dtheta, dv = inverse_mechanization(ref.lat, ref.lon, ref.h, ref.v_n, ref.q_bn, ref.dt)
-    return IMUData(ref.t[1:].copy(), dtheta, dv, ref.dt)
+    return IMUData(ref.t[1:], dtheta, dv, ref.dt)  # a view: the times are the reference's
 
 
 def ideal_magnetometer(ref: Reference, date, md_step: float = 100.0) -> np.ndarray:
