@@ -55,7 +55,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from ._kernels.sensors import triad_compose
+from ._kernels.sensors import triad_compose, vibration_velocity_kernel
 from .allan import GM_ADEV_PEAK
 from .config import Node, read_yaml
 from .imu import IMUData
@@ -399,7 +399,10 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
 
     def add(x):
         nonlocal extra
-        extra = x if extra is None else extra + x
+        if extra is None:
+            extra = x
+        else:
+            extra += x  # in place: the same sum without another (n, 3) array
 
     if on("bias_instability") and p.bias_instability:
         sigma = p.bias_instability / GM_ADEV_PEAK
@@ -407,8 +410,11 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
         w = rng_of("bias_instability").normal(0.0, sigma * math.sqrt(1 - c * c), (n, 3))
         w[0] = rng_of("bias_instability").normal(0.0, sigma, 3)  # start in steady state
         add(signal.lfilter([1.0], [1.0, -c], w, axis=0))
+        del w
     if on("random_walk") and p.random_walk:
-        add(np.cumsum(rng_of("random_walk").normal(0.0, p.random_walk * math.sqrt(dt), (n, 3)), axis=0))
+        w = rng_of("random_walk").normal(0.0, p.random_walk * math.sqrt(dt), (n, 3))
+        add(np.cumsum(w, axis=0, out=w))
+        del w
     temp = np.zeros(3)
     t_signs = zero3
     if on("temperature") and (p.temp_linear or p.temp_quadratic or p.temp_rate):
@@ -445,10 +451,16 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
                                temp, t_signs, g_sens, vib_bias, v_signs,
                                empty if extra is None else extra, empty if noise is None else noise,
                                noise_scale, vib_noise, rng_limit, dt)
+    del extra, noise
     if on("quantization") and p.quantization:
-        cum = np.cumsum(incr, axis=0)
-        q = np.round(cum / p.quantization) * p.quantization
-        incr = np.diff(q, axis=0, prepend=0.0)
+        # np.diff(round(cumsum(incr) / quantum) * quantum, prepend=0), in place but for the difference
+        q = np.cumsum(incr, axis=0, out=incr)
+        np.divide(q, p.quantization, out=q)
+        np.round(q, out=q)
+        np.multiply(q, p.quantization, out=q)
+        incr = np.empty_like(q)
+        incr[0] = q[0]
+        np.subtract(q[1:], q[:-1], out=incr[1:])
     return incr
 
 
@@ -480,11 +492,14 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
     rngs = _streams(seed)
     on = terms.__contains__
     n, dt = len(ideal), ideal.dt
-    t_mid = ideal.t - 0.5 * dt
+    shocks = env.shocks if on("shock") else ()
+    t_mid = ideal.t - 0.5 * dt if shocks else None
     T_ref, Tdot_ref = temperature_profile(ref, env)
     T = 0.5 * (T_ref[1:] + T_ref[:-1]) - env.calibration_temperature
     Tdot = 0.5 * (Tdot_ref[1:] + Tdot_ref[:-1])
-    V = vibration_level(ref, env)[1:]
+    del Tdot_ref
+    V_ref = vibration_level(ref, env)
+    V = V_ref[1:]
     omega = ideal.omega_ib_b
     f = ideal.f_b
     vib_velocity = None
@@ -497,16 +512,19 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
         raw = signal.sosfilt(sos, rngs["vibration"].normal(0.0, 1.0, (n, 3)), axis=0)
         imp = signal.sosfilt(sos, np.r_[1.0, np.zeros(4095)])
         raw /= math.sqrt(np.sum(imp ** 2))  # unit RMS
-        f_vib = raw * V[:, None]
-        f = f + f_vib
+        f_vib = np.multiply(raw, V[:, None], out=raw)
+        f += f_vib  # f is a new array (IMUData.f_b), not the ideal's
         vib_velocity = vibration_velocity(ref, f_vib, dt)
+        del raw, f_vib
     if on("shock") and env.shocks:
-        f = f + shock_force(t_mid, env.shocks, n)
+        f += shock_force(t_mid, env.shocks, n)
     consts = {}
     gyro = _triad_errors(omega, dt, model.gyro, rngs.__getitem__, on, n, T, Tdot, V, True, f, t_mid,
-                         env.shocks if on("shock") else (), consts, "gyro")
+                         shocks, consts, "gyro")
+    del omega
     accel = _triad_errors(f, dt, model.accel, rngs.__getitem__, on, n, T, Tdot, V, False, f, t_mid,
-                          env.shocks if on("shock") else (), consts, "accel")
+                          shocks, consts, "accel")
+    del f, T, Tdot, V, t_mid  # what follows keeps the (n, 3) arrays it returns only
     mag = None
     if mag_ideal is not None:
         mag = np.array(mag_ideal, dtype=float, copy=True)
@@ -517,10 +535,12 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
             s = r.normal(0.0, p.scale_factor, 3)
             b = r.normal(0.0, p.bias, 3)
             consts["mag_scale_factor"], consts["mag_bias"] = s, b
-            mag = mag * (1.0 + s) + b + [0.0, p.axial_interference, 0.0]
+            mag *= 1.0 + s  # in place, in the order of mag * (1 + s) + b + interference
+            mag += b
+            mag += [0.0, p.axial_interference, 0.0]
             if p.noise:
                 mag += r.normal(0.0, p.noise, mag.shape)
-    return Measured(IMUData(ideal.t.copy(), gyro, accel, dt), mag, T_ref, vibration_level(ref, env), consts, terms,
+    return Measured(IMUData(ideal.t, gyro, accel, dt), mag, T_ref, V_ref, consts, terms,
                     vib_velocity)
 
 
@@ -553,14 +573,9 @@ def vibration_velocity(ref: Reference, f_vib, dt, sos=None, chunk=200_000):
         ``v_k = sum_{j<k} C_bn(j + 1) f_vib_j dt`` (m/s), zero at the first sample
         (then band-filtered where ``sos`` is given).
     """
-    f_vib = np.asarray(f_vib, dtype=float)
-    out = np.zeros((f_vib.shape[0] + 1, 3))
-    total = np.zeros(3)
-    for a in range(0, f_vib.shape[0], chunk):
-        b = min(a + chunk, f_vib.shape[0])
-        dv = np.einsum("nij,nj->ni", ref.C_bn(slice(a + 1, b + 1)), f_vib[a:b]) * dt
-        out[a + 1:b + 1] = total + np.cumsum(dv, axis=0)
-        total = out[b]
+    f_vib = np.ascontiguousarray(f_vib, dtype=float)
+    # per block of chunk samples: dv = einsum("nij,nj->ni", C_bn, f_vib) * dt, out = total + cumsum(dv), compiled
+    out = vibration_velocity_kernel(np.ascontiguousarray(ref.q_bn, dtype=float), f_vib, float(dt), int(chunk))
     if sos is not None:
         out = signal.sosfiltfilt(sos, out, axis=0)
     return out
