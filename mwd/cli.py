@@ -189,6 +189,7 @@ def _cmd_trajectory(args):
                          "surface_elevation)")
     survey_m = well.survey_m()
     sched = _schedule_from_options(args, survey_m.md[0], survey_m.md[-1])
+    _note_compiling(args)
     with files.OutputFolder(args.out, "--out") as out:
         ref = kinematics.reference_trajectory(survey_m, sched, well.surface)
         imu_df = imu.ideal_imu(ref).to_frame()
@@ -203,6 +204,16 @@ def _cmd_trajectory(args):
     return (f"wrote {written[0]} and {written[1]}: {len(ref):,} samples at {sched.rate_hz:g} Hz over "
             f"{ref.t[-1] / 3600:.2f} h, MD {ref.md[0]:.2f}-{ref.md[-1]:.2f} m ({well.td * f:.2f} m planned), "
             f"{len(ref.stations)} survey stations\n")
+
+
+def _note_compiling(args):
+    """One line on stderr when the compiled kernels are not cached yet (the first run after installation)."""
+    from ._kernels import cache_is_cold
+
+    if cache_is_cold():
+        sys.stderr.write(f"python -m mwd {args.command}: compiling the numerical kernels once (numba, about a "
+                         "minute); later runs load them from the cache\n")
+        sys.stderr.flush()
 
 
 def _run_scenario(scn, args):
@@ -247,6 +258,7 @@ def _cmd_simulate(args):
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed: {args.seed} must be a non-negative integer")
     scn = scenarios.load_scenario(args.file)
+    _note_compiling(args)
     folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
     with folder as out:
         res = _run_scenario(scn, args)
@@ -276,6 +288,7 @@ def _cmd_montecarlo(args):
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers: {args.workers} must be at least 1")
     scn = scenarios.load_scenario(args.file)
+    _note_compiling(args)
     args.interrupted = f"interrupted; the completed draws are kept in {args.out} (--resume continues)"
     bar = None
     if sys.stderr.isatty():

@@ -57,3 +57,22 @@ def _drop_stale_caches():
 
 
 _drop_stale_caches()
+
+
+def cache_is_cold() -> bool:
+    """Whether the kernels a simulation runs have no compiled copy in numba's cache yet.
+
+    True when any of the main kernels (the reference trajectory, the sensor
+    errors, the UKF's propagation and the EKF loop) has no cache index file
+    where numba would look for it (``__pycache__`` beside the source, or
+    ``NUMBA_CACHE_DIR``): the first call then compiles them, which takes
+    a minute or so instead of a second. False when it cannot tell.
+    """
+    try:
+        from .. import _ekf
+        from . import kinematics, sensors, strapdown
+
+        kernels = (kinematics.reference_kernel, sensors.triad_compose, strapdown.propagate_batch, _ekf.ekf_run)
+        return not all(Path(k._cache._cache_file._index_path).is_file() for k in kernels)
+    except (AttributeError, OSError):  # another numba's internals: say nothing rather than something wrong
+        return False

@@ -1,0 +1,97 @@
+"""What ``python -m mwd simulate`` costs on top of the run itself, warm and cold.
+
+Measured, with the load average printed beside each figure (the machine's
+other work slows every figure; compare the figures of one run of the script):
+
+* ``import``: a fresh ``python -c "import mwd.cli"`` (interpreter, numpy,
+  pandas, scipy, numba and the package), best of 3;
+* ``in-process``: :func:`mwd.scenarios.run` of Case 1 in a process that has
+  already run it once (kernels loaded), best of 2, and in the same process
+  the outputs the command writes: ``rms.csv`` and ``estimates.csv``
+  (:func:`mwd.files.csv_text`) and the two figures
+  (:func:`mwd.plots.save_result_figures`);
+* ``command``: ``python -m mwd simulate case1 --filter F --out DIR`` wall
+  time, best of 2, warm numba cache; the overhead is the command's time less
+  the in-process run (goal: at most 1.5 s);
+* ``cold`` (``--cold``): the command with ``NUMBA_CACHE_DIR`` pointing at an
+  empty folder, so that numba compiles every kernel (goal: under 20 s), and
+  whether stderr carried the "compiling once" line.
+
+Run: ``.venv/bin/python benchmarks/bench_cli.py [--filter ukf|ekf] [--cold]``
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def load():
+    return f"load {os.getloadavg()[0]:.1f}"
+
+
+def wall(cmd, env=None, cwd=None):
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed: {p.stderr}")
+    return time.perf_counter() - t0, p
+
+
+def in_process(filter_name):
+    """Best of 2 of scenarios.run after a warm-up, then the outputs the command writes."""
+    from mwd import cli, files, metrics, plots, scenarios
+
+    scn = scenarios.load_scenario("case1")
+    scenarios.run(scn, filter_name)
+    best = None
+    for _ in range(2):
+        t0 = time.perf_counter()
+        res = scenarios.run(scn, filter_name)
+        t = time.perf_counter() - t0
+        if best is None or t < best[0]:
+            best = (t, res.timings)
+        if _ == 0:
+            del res
+    with tempfile.TemporaryDirectory() as tmp:
+        table = res.rms.to_frame(name="x").T.reset_index(drop=True)[list(metrics.RMS_COLUMNS)]
+        t0 = time.perf_counter()
+        Path(tmp, "rms.csv").write_text(files.csv_text(table))
+        Path(tmp, "estimates.csv").write_text(files.csv_text(cli._estimates_frame(res)))
+        t_csv = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        plots.save_result_figures(res, tmp)
+        t_fig = time.perf_counter() - t0
+    return best, t_csv, t_fig
+
+
+def main():
+    args = sys.argv[1:]
+    name = args[args.index("--filter") + 1] if "--filter" in args else "ukf"
+    py = sys.executable
+    here = os.getcwd()
+    print(f"{os.cpu_count()} CPUs; {load()}")
+    imp = min(wall([py, "-c", "import mwd.cli"], cwd=here)[0] for _ in range(3))
+    print(f"import mwd.cli in a fresh interpreter        {imp:6.2f} s   ({load()})")
+    (t_run, timings), t_csv, t_fig = in_process(name)
+    parts = ", ".join(f"{k} {v:.2f}" for k, v in timings.items())
+    print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s   ({parts}; {load()})")
+    print(f"  writing rms.csv + estimates.csv             {t_csv:6.2f} s")
+    print(f"  the two figures                             {t_fig:6.2f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", name, "--out", str(Path(tmp) / "out")]
+        t_cmd = min(wall(cmd, cwd=here)[0] for _ in range(2))
+        print(f"python -m mwd simulate case1 --filter {name} (warm, best of 2) {t_cmd:6.2f} s   ({load()})")
+        print(f"  overhead over the in-process run            {t_cmd - t_run:6.2f} s   (goal <= 1.5 s)")
+        if "--cold" in args:
+            env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache"))
+            t_cold, p = wall(cmd, env=env, cwd=here)
+            note = "compiling the numerical kernels once" in p.stderr
+            print(f"cold (empty NUMBA_CACHE_DIR)                  {t_cold:6.2f} s   (goal < 20 s; {load()}); "
+                  f"note on stderr: {'yes' if note else 'NO'}")
+
+
+if __name__ == "__main__":
+    main()
