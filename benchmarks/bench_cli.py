@@ -17,10 +17,12 @@ other work slows every figure; compare the figures of one run of the script):
   empty folder, so that numba compiles every kernel (goal: under 20 s), and
   whether stderr carried the "compiling once" line.
 
-Run: ``.venv/bin/python benchmarks/bench_cli.py [--filter ukf|ekf] [--cold]``
+Run (``PYTHONPATH=.`` for a working copy that is not the installed one):
+``.venv/bin/python benchmarks/bench_cli.py [--filter ukf|ekf] [--cold]``
 """
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -32,11 +34,19 @@ def load():
     return f"load {os.getloadavg()[0]:.1f}"
 
 
+def _children_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def wall(cmd, env=None, cwd=None):
+    """Wall time of a command, its output, and the CPU time (user + system) it used."""
+    c0 = _children_cpu()
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(map(str, cmd))} failed: {p.stderr}")
+    p.cpu = _children_cpu() - c0
     return time.perf_counter() - t0, p
 
 
@@ -48,18 +58,20 @@ def in_process(filter_name):
     scenarios.run(scn, filter_name)
     best = None
     for _ in range(2):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = scenarios.run(scn, filter_name)
-        t = time.perf_counter() - t0
+        t, c = time.perf_counter() - t0, time.process_time() - c0
         if best is None or t < best[0]:
-            best = (t, res.timings)
+            best = (t, res.timings, c)
         if _ == 0:
             del res
+    # (the package before csv_text: pandas' own writer, for a before/after comparison)
+    csv_text = getattr(files, "csv_text", lambda f: f.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
     with tempfile.TemporaryDirectory() as tmp:
         table = res.rms.to_frame(name="x").T.reset_index(drop=True)[list(metrics.RMS_COLUMNS)]
         t0 = time.perf_counter()
-        Path(tmp, "rms.csv").write_text(files.csv_text(table))
-        Path(tmp, "estimates.csv").write_text(files.csv_text(cli._estimates_frame(res)))
+        Path(tmp, "rms.csv").write_text(csv_text(table))
+        Path(tmp, "estimates.csv").write_text(csv_text(cli._estimates_frame(res)))
         t_csv = time.perf_counter() - t0
         t0 = time.perf_counter()
         plots.save_result_figures(res, tmp)
@@ -72,24 +84,30 @@ def main():
     name = args[args.index("--filter") + 1] if "--filter" in args else "ukf"
     py = sys.executable
     here = os.getcwd()
-    print(f"{os.cpu_count()} CPUs; {load()}")
-    imp = min(wall([py, "-c", "import mwd.cli"], cwd=here)[0] for _ in range(3))
-    print(f"import mwd.cli in a fresh interpreter        {imp:6.2f} s   ({load()})")
-    (t_run, timings), t_csv, t_fig = in_process(name)
+    import mwd
+
+    print(f"mwd from {os.path.dirname(mwd.__file__)}; {os.cpu_count()} CPUs; {load()}")
+    imp, p = min((wall([py, "-c", "import mwd.cli"], cwd=here) for _ in range(3)), key=lambda r: r[0])
+    print(f"import mwd.cli in a fresh interpreter        {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
+    (t_run, timings, c_run), t_csv, t_fig = in_process(name)
     parts = ", ".join(f"{k} {v:.2f}" for k, v in timings.items())
-    print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s   ({parts}; {load()})")
+    print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s, CPU {c_run:6.2f} s   "
+          f"({parts}; {load()})")
     print(f"  writing rms.csv + estimates.csv             {t_csv:6.2f} s")
     print(f"  the two figures                             {t_fig:6.2f} s")
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", name, "--out", str(Path(tmp) / "out")]
-        t_cmd = min(wall(cmd, cwd=here)[0] for _ in range(2))
-        print(f"python -m mwd simulate case1 --filter {name} (warm, best of 2) {t_cmd:6.2f} s   ({load()})")
-        print(f"  overhead over the in-process run            {t_cmd - t_run:6.2f} s   (goal <= 1.5 s)")
+        t_cmd, p = min((wall(cmd, cwd=here) for _ in range(2)), key=lambda r: r[0])
+        print(f"python -m mwd simulate case1 --filter {name} (warm, best of 2) {t_cmd:6.2f} s, CPU {p.cpu:6.2f} s   "
+              f"({load()})")
+        print(f"  overhead over the in-process run            {t_cmd - t_run:6.2f} s, CPU {p.cpu - c_run:6.2f} s   "
+              "(goal <= 1.5 s)")
         if "--cold" in args:
             env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache"))
             t_cold, p = wall(cmd, env=env, cwd=here)
             note = "compiling the numerical kernels once" in p.stderr
-            print(f"cold (empty NUMBA_CACHE_DIR)                  {t_cold:6.2f} s   (goal < 20 s; {load()}); "
+            print(f"cold (empty NUMBA_CACHE_DIR)                  {t_cold:6.2f} s, CPU {p.cpu:6.2f} s   "
+                  f"(goal < 20 s; {load()}); "
                   f"note on stderr: {'yes' if note else 'NO'}")
 
 

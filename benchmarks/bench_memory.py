@@ -13,7 +13,8 @@ in the allocator counts. Three figures per filter:
 * ``simulate``: the peak of ``python -m mwd simulate case1 --out ...``
   (the command line with its CSV files and figures).
 
-Goal: at most 250 bytes per IMU sample. Run:
+Goal: at most 250 bytes per IMU sample. Run (``PYTHONPATH=.`` for a working copy that is not the
+installed one):
 ``.venv/bin/python benchmarks/bench_memory.py [--filter ukf|ekf|both]``
 """
 
@@ -69,7 +70,9 @@ def main():
         return
     which = args[args.index("--filter") + 1] if "--filter" in args else "both"
     names = ("ukf", "ekf") if which == "both" else (which,)
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    import mwd
+
+    print(f"mwd from {os.path.dirname(mwd.__file__)}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     for name in names:
         full = measure("run", name, 0.1)
         half = measure("run", name, 0.2)
