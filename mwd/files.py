@@ -140,6 +140,14 @@ def _plain_name(name):
     return isinstance(name, str) and not any(c in name for c in ',"\r\n') and name.strip() == name
 
 
+def _fast_csv(frame):
+    """Whether :func:`csv_text` formats ``frame`` itself: a plain DataFrame (not a subclass, which may write
+    its own way) of float, integer and bool columns under plain, distinct names."""
+    return (type(frame) is pd.DataFrame and len(frame.columns) > 0 and not isinstance(frame.columns, pd.MultiIndex)
+            and not frame.columns.has_duplicates and all(_plain_name(c) for c in frame.columns)
+            and all(isinstance(d, np.dtype) and d.kind in "fiub" for d in frame.dtypes))
+
+
 def csv_text(frame: pd.DataFrame, float_format="%.10g") -> str:
     """``frame.to_csv(index=False, float_format=float_format, lineterminator="\\n")``, byte for byte, faster.
 
@@ -148,15 +156,13 @@ def csv_text(frame: pd.DataFrame, float_format="%.10g") -> str:
     each column with one ``%`` per value and joins the rows (about twice as
     fast on the 17,000 x 44 ``estimates.csv`` of a Case 1 run). NaN is
     written as an empty field, as pandas does. Any other frame (text or
-    categorical columns, names that need quoting, a MultiIndex of columns)
-    goes to pandas.
+    categorical columns, names that need quoting, a MultiIndex of columns,
+    a subclass of DataFrame) goes to pandas.
     """
-    kinds = [d.kind if isinstance(d, np.dtype) else "" for d in frame.dtypes]
-    if (isinstance(frame.columns, pd.MultiIndex) or frame.columns.has_duplicates
-            or not all(_plain_name(c) for c in frame.columns) or not all(k and k in "fiub" for k in kinds)):
+    if not _fast_csv(frame):
         return frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
     cols = []
-    for name, kind in zip(frame.columns, kinds):
+    for name, kind in zip(frame.columns, [d.kind for d in frame.dtypes]):
         v = frame[name].to_numpy()
         if kind == "f":
             text = [float_format % x for x in v.tolist()]
@@ -249,7 +255,10 @@ class OutputFolder:
         self.add(name)
         try:
             with open(self.staging / name, "w", newline="") as fh:
-                fh.write(csv_text(frame, float_format))
+                if _fast_csv(frame):
+                    fh.write(csv_text(frame, float_format))
+                else:
+                    frame.to_csv(fh, index=False, float_format=float_format, lineterminator="\n")
         except OSError as exc:
             raise self._fail(f"cannot write {name}", exc) from None
 

@@ -79,15 +79,17 @@ def test_output_folder_failure_while_writing_leaves_old_outputs(tmp_path, monkey
     (out / "x.csv").write_text("old x\n")
     (out / "y.csv").write_text("old y\n")
     calls = []
-    real = pd.DataFrame.to_csv
 
-    def failing(self, *a, **k):
-        calls.append(1)
-        if len(calls) == 2:
-            raise error
-        return real(self, *a, **k)
+    def failing(real):  # the second file written fails, whichever writer (pandas or files.csv_text) writes it
+        def write(*a, **k):
+            calls.append(1)
+            if len(calls) == 2:
+                raise error
+            return real(*a, **k)
+        return write
 
-    monkeypatch.setattr(pd.DataFrame, "to_csv", failing)
+    monkeypatch.setattr(pd.DataFrame, "to_csv", failing(pd.DataFrame.to_csv))
+    monkeypatch.setattr(files, "csv_text", failing(files.csv_text))
     with pytest.raises((ValueError, KeyboardInterrupt)) as info:
         with files.OutputFolder(out, "--out") as o:
             o.write_csv("x.csv", pd.DataFrame({"v": [1.0]}))
