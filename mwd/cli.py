@@ -364,7 +364,8 @@ def build_parser():
 
     si = sub.add_parser("simulate", help="run a scenario (data/scenarios/case1.yaml ...) with the UKF or EKF")
     si.add_argument("file", help="scenario YAML (or a name such as case1)")
-    si.add_argument("--filter", choices=("ukf", "ekf"), default="ukf", help="navigation filter (default ukf)")
+    si.add_argument("--filter", choices=scenarios.FILTERS, default="ukf",
+                    help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf)")
     si.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     si.add_argument("--out", help="folder for rms.csv, estimates.csv and the figures")
     si.set_defaults(run=_cmd_simulate)
@@ -372,7 +373,8 @@ def build_parser():
     mc = sub.add_parser("montecarlo", help="many draws of a scenario (Dask): RMS spread, NEES and NIS")
     mc.add_argument("file", help="scenario YAML (or a name such as case1)")
     mc.add_argument("--runs", type=int, required=True, help="number of draws N")
-    mc.add_argument("--filter", choices=("ukf", "ekf"), default="ukf", help="navigation filter (default ukf)")
+    mc.add_argument("--filter", choices=scenarios.FILTERS, default="ukf",
+                    help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf)")
     mc.add_argument("--first-seed", type=_seed_number, default=1, help="seed of the first draw (default 1)")
     mc.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     mc.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:8786)")

@@ -376,7 +376,7 @@ def kind_nis(nu, S, sizes):
 
 
 def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False) -> Estimates:
-    """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
+    """Run ``filt`` (UKF, EKF or :class:`mwd.reduced.ReducedUKF`) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
     since the last epoch, then apply the updates of the epoch stacked into
@@ -388,6 +388,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     """
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov)
+    if hasattr(filt, "run_compiled"):  # a filter that runs its own compiled loop (mwd.reduced.ReducedUKF)
+        return filt.run_compiled(imu, meas, origin, k_start, progress, full_cov)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     table = tabulate(meas, epochs, meas.config)

@@ -354,7 +354,7 @@ def run_draws(scn, filter_name, seeds, workers=None, scheduler=None, on_result=N
     Parameters
     ----------
     scn : mwd.scenarios.Scenario
-    filter_name : {"ukf", "ekf"}
+    filter_name : {"ukf", "ekf", "ukf-reduced"}
     seeds : list of int
         The draws to run.
     workers : int, optional
@@ -371,8 +371,7 @@ def run_draws(scn, filter_name, seeds, workers=None, scheduler=None, on_result=N
     list of (row, epochs)
         In the order of ``seeds``.
     """
-    if filter_name not in ("ukf", "ekf"):
-        raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
+    scenarios.check_filter(filter_name)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
                                 or workers < 1):
         raise ValueError(f"workers: {workers!r} must be a whole number, at least 1")

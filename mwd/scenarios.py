@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
+from . import reduced
 from . import sensors, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
@@ -329,9 +330,21 @@ def vibration_truth(scn: Scenario, measured):
     return measured.vibration_velocity if scn.velocity_truth == "vibrating" else None
 
 
+#: the navigation filters :func:`run` knows: the full UKF, the EKF, the reduced-cost UKF of :mod:`mwd.reduced`
+FILTERS = ("ukf", "ekf", "ukf-reduced")
+_FILTER_CLASSES = {"ukf": filters.UKF, "ekf": filters.EKF, "ukf-reduced": reduced.ReducedUKF}
+
+
+def check_filter(filter_name):
+    """ValueError naming ``filter_name`` unless it is one of :data:`FILTERS`."""
+    if filter_name not in FILTERS:
+        raise ValueError(f"filter: {filter_name!r} must be one of {', '.join(map(repr, FILTERS))}")
+
+
 def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
         full_cov=False) -> Result:
-    """Run a scenario with the UKF or the EKF; ``seed`` overrides the scenario's.
+    """Run a scenario with the UKF, the EKF or the reduced-cost UKF (:data:`FILTERS`); ``seed`` overrides the
+    scenario's.
 
     ``filter_options``: keyword arguments for the filter's constructor (e.g.
     ``{"coupling": "start"}`` for :class:`mwd.filters.EKF`). ``shared``: the
@@ -339,8 +352,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     run is the same, bit for bit). ``full_cov``: keep the filter's whole
     covariance at every epoch (:attr:`mwd.filters.Estimates.cov`).
     """
-    if filter_name not in ("ukf", "ekf"):
-        raise ValueError(f"filter: {filter_name!r} must be 'ukf' or 'ekf'")
+    check_filter(filter_name)
     seed = scn.seed if seed is None else int(seed)
     ss = np.random.SeedSequence(seed)
     s_sensors, s_aiding = ss.spawn(2)
@@ -367,7 +379,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
     timings["aiding and alignment"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
+    filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
     est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
     timings["filter"] = time.perf_counter() - t0

@@ -1,0 +1,411 @@
+"""The reduced-cost UKFs of :mod:`mwd.reduced` as one compiled loop over the filter epochs.
+
+Both variants propagate the mean alone through the 100 Hz mechanization
+and apply the epoch's stacked measurements with the full UKF's unscented
+update (31 sigma points drawn from the predicted covariance, the compiled
+measurement models of :mod:`mwd.updates`). They differ in how the
+covariance crosses the epoch:
+
+* ``PREINTEGRATED``: 31 sigma points drawn at the start of the epoch cross it
+  in one step, through the epoch's pre-integrated rotation, velocity and
+  position increments (and their bias Jacobians) computed once along the
+  mean; the attitude of each sigma point enters exactly (rotation matrices),
+  the slow couplings (Earth and transport rate, the vertical gravity
+  gradient) linearly.
+* ``LINEAR``: the transition matrix of the EKF (:mod:`mwd._ekf`, mid-cycle
+  attitude), ``P = Phi P Phi^T + Q``.
+
+The equations are written out in :mod:`mwd.reduced`. Nothing here is public API.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..updates import compiled_model, compiled_noise
+from .attitude import dcm, q_rotvec, qmul
+from .earth import gravity, nav_rates, radii
+from .filters import boxminus_kernel, boxplus_kernel
+from .strapdown import _propagate_state
+from .units import wrap_pi as _wrap
+
+PREINTEGRATED = 0
+LINEAR = 1
+N = 15
+
+
+@njit(cache=True)
+def cholesky(A, L):
+    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite (or holds NaN)."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not (s > 0.0):
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+        for j in range(i + 1, n):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def sigma_deviations(P, scale, L, D):
+    """Merwe's sigma-point deviations into ``D`` (2n+1, n): rows 0, +L[:, k], -L[:, k] with ``L L^T = scale P``.
+
+    :func:`mwd.filters.sigma_deviations` with ``scale = n + lambda``. False if ``scale P`` is not
+    positive definite.
+    """
+    n = P.shape[0]
+    if not cholesky(scale * P, L):
+        return False
+    for a in range(n):
+        D[0, a] = 0.0
+    for k in range(n):
+        for a in range(n):
+            D[1 + k, a] = L[a, k]
+            D[1 + n + k, a] = -L[a, k]
+    return True
+
+
+@njit(cache=True)
+def unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, L):
+    """The UKF update of :func:`mwd.filters.unscented_update` on the first ``m`` measurement rows.
+
+    ``D`` (2n+1, n) sigma-point deviations, ``Z`` (2n+1, >= m) the models at the sigma points,
+    ``z`` the measurements, ``Rd`` their variances, ``ang`` the angle rows; ``L`` (>= m, >= m)
+    scratch. Returns ``(ok, dx, P_new, nu, Pzz)``; ``ok`` False when ``Pzz`` is not positive definite.
+    """
+    ns = D.shape[0]
+    zbar = np.zeros(m)
+    for a in range(m):
+        if ang[a]:
+            s = 0.0
+            for i in range(ns):
+                s += Wm[i] * _wrap(Z[i, a] - Z[0, a])
+            zbar[a] = Z[0, a] + s
+        else:
+            s = 0.0
+            for i in range(ns):
+                s += Wm[i] * Z[i, a]
+            zbar[a] = s
+    dz = np.empty((ns, m))
+    for i in range(ns):
+        for a in range(m):
+            e = Z[i, a] - zbar[a]
+            dz[i, a] = _wrap(e) if ang[a] else e
+    wdz = dz * Wc.reshape(ns, 1)
+    Pzz = wdz.T @ dz
+    for a in range(m):
+        Pzz[a, a] += Rd[a]
+    Pxz = D.T @ wdz
+    nu = np.empty(m)
+    for a in range(m):
+        e = z[a] - zbar[a]
+        nu[a] = _wrap(e) if ang[a] else e
+    Lm = L[:m, :m]
+    if not cholesky(Pzz, Lm):
+        return False, np.zeros(P.shape[0]), P, nu, Pzz
+    Kt = np.linalg.solve(Lm, Pxz.T)
+    Kt = np.linalg.solve(Lm.T, Kt)
+    K = Kt.T.copy()
+    Pn = P - K @ Pzz @ K.T
+    Pn = 0.5 * (Pn + Pn.T)
+    return True, K @ nu, Pn, nu, Pzz
+
+
+@njit(cache=True)
+def slow_couplings(lat, h, ve, vn, F):
+    """The EKF's error dynamics without the attitude-dependent blocks, into ``F`` (15, 15):
+    position from velocity, Coriolis, the vertical gravity gradient, Earth and transport rate
+    acting on the attitude error and the transport rate's dependence on velocity."""
+    RM, RN = radii(lat)
+    wie = np.empty(3)
+    wen = np.empty(3)
+    nav_rates(lat, h, ve, vn, wie, wen)
+    g = gravity(lat, h)
+    F[:] = 0.0
+    for a in range(3):
+        F[a, 3 + a] = 1.0
+    w2 = 2.0 * wie + wen
+    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
+    F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
+    w1 = wie + wen
+    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
+    F[6, 4] = 1.0 / (RM + h)
+    F[7, 3] = -1.0 / (RN + h)
+    F[8, 3] = -math.tan(lat) / (RN + h)
+
+
+@njit(cache=True)
+def preintegrate(bg, ba, dtheta, dv, dt, pdth):
+    """The epoch's increments in the body frame at its start, along the mean, and their bias Jacobians.
+
+    With the bias-corrected increments ``w_k = dtheta_k - b_g dt``, ``u_k = dv_k - b_a dt``, the
+    rotation ``R_k`` from the body at sample ``k`` to the body at the start (``R_0 = I``,
+    ``R_{k+1} = R_k Exp(w_k)`` with the mechanization's coning term; ``pdth`` the increment before
+    the epoch) and ``f_k = R_k u_k``: ``dV = sum f_k``, ``dP = sum (dV_k + f_k / 2) dt`` (``dV_k``
+    the sum before ``k``), and for a gyro-bias change ``db_g`` and accelerometer-bias change ``db_a``
+    (first order, Forster et al. 2017, in the start frame): attitude ``J_R db_g`` with
+    ``J_R = -dt sum R_k``, velocity ``J_Vg db_g + J_R db_a`` with ``J_Vg = -sum [f_k x] J_R,k``,
+    position the sums of those over dt (``J_Pg``, ``J_Pa``).
+
+    Returns ``dV``, ``dP`` (3,), ``J_R``, ``J_Vg``, ``J_Pg``, ``J_Pa`` (3, 3).
+    """
+    r = np.array([1.0, 0.0, 0.0, 0.0])
+    qa = np.empty(4)
+    qb = np.empty(4)
+    R = np.empty((3, 3))
+    dV = np.zeros(3)
+    dP = np.zeros(3)
+    JR = np.zeros((3, 3))
+    JVg = np.zeros((3, 3))
+    JPg = np.zeros((3, 3))
+    JPa = np.zeros((3, 3))
+    f = np.empty(3)
+    w = np.empty(3)
+    u = np.empty(3)
+    p0, p1, p2 = pdth[0], pdth[1], pdth[2]
+    for k in range(dtheta.shape[0]):
+        for a in range(3):
+            w[a] = dtheta[k, a] - bg[a] * dt
+            u[a] = dv[k, a] - ba[a] * dt
+        dcm(r, R)
+        for a in range(3):
+            f[a] = R[a, 0] * u[0] + R[a, 1] * u[1] + R[a, 2] * u[2]
+        for a in range(3):
+            # position first (velocity before this sample plus half of its increment)
+            dP[a] += (dV[a] + 0.5 * f[a]) * dt
+            for b in range(3):
+                JPg[a, b] += JVg[a, b] * dt
+                JPa[a, b] += JR[a, b] * dt
+        for b in range(3):
+            # J_Vg -= [f x] J_R
+            JVg[0, b] -= -f[2] * JR[1, b] + f[1] * JR[2, b]
+            JVg[1, b] -= f[2] * JR[0, b] - f[0] * JR[2, b]
+            JVg[2, b] -= -f[1] * JR[0, b] + f[0] * JR[1, b]
+        for a in range(3):
+            dV[a] += f[a]
+            for b in range(3):
+                JR[a, b] -= R[a, b] * dt
+        c0 = w[0] + (p1 * w[2] - p2 * w[1]) / 12.0
+        c1 = w[1] + (p2 * w[0] - p0 * w[2]) / 12.0
+        c2 = w[2] + (p0 * w[1] - p1 * w[0]) / 12.0
+        q_rotvec(c0, c1, c2, qa)
+        qmul(r, qa, qb)
+        n = math.sqrt(qb[0] ** 2 + qb[1] ** 2 + qb[2] ** 2 + qb[3] ** 2)
+        for a in range(4):
+            r[a] = qb[a] / n
+        p0, p1, p2 = w[0], w[1], w[2]
+    return dV, dP, JR, JVg, JPg, JPa
+
+
+@njit(cache=True)
+def propagate_deviations(D, q0, dV, dP, JR, JVg, JPg, JPa, Fs, T, out):
+    """The error-state deviations ``D`` (m, 15) at the start of the epoch carried to its end, into ``out``.
+
+    For a deviation (dp, dv, phi, db_g, db_a) about the mean whose attitude at the start is
+    ``C_0`` (body to ENU, from ``q0``): the sigma point's attitude is ``Exp(phi) C_0``, so its
+    velocity gains ``Exp(phi) C_0 (dV + J_Vg db_g + J_R db_a)`` where the mean gains ``C_0 dV``
+    (likewise the position with ``dP``, ``J_Pg``, ``J_Pa``), and its attitude error at the end is
+    ``Log(Exp(phi) Exp(C_0 J_R db_g))``. The slow couplings ``Fs`` (15, 15) act linearly over ``T``.
+    """
+    C0 = np.empty((3, 3))
+    dcm(q0, C0)
+    Ci = np.empty((3, 3))
+    qp = np.empty(4)
+    qg = np.empty(4)
+    qe = np.empty(4)
+    qi = np.empty(4)
+    a3 = np.empty(3)
+    b3 = np.empty(3)
+    g3 = np.empty(3)
+    C0dV = C0 @ dV
+    C0dP = C0 @ dP
+    C0JR = C0 @ JR
+    m = D.shape[0]
+    lin = np.empty(15)
+    for i in range(m):
+        d = D[i]
+        for a in range(3, 9):
+            s = 0.0
+            for b in range(15):
+                s += Fs[a, b] * d[b]
+            lin[a] = s
+        q_rotvec(d[6], d[7], d[8], qp)
+        qmul(qp, q0, qi)
+        dcm(qi, Ci)
+        for a in range(3):
+            a3[a] = dV[a]
+            b3[a] = dP[a]
+            g3[a] = 0.0
+            for b in range(3):
+                a3[a] += JVg[a, b] * d[9 + b] + JR[a, b] * d[12 + b]
+                b3[a] += JPg[a, b] * d[9 + b] + JPa[a, b] * d[12 + b]
+                g3[a] += C0JR[a, b] * d[9 + b]
+        for a in range(3):
+            cv = Ci[a, 0] * a3[0] + Ci[a, 1] * a3[1] + Ci[a, 2] * a3[2]
+            cp = Ci[a, 0] * b3[0] + Ci[a, 1] * b3[1] + Ci[a, 2] * b3[2]
+            out[i, a] = d[a] + d[3 + a] * T + (cp - C0dP[a])
+            out[i, 3 + a] = d[3 + a] + (cv - C0dV[a]) + T * (lin[3 + a])
+        for a in range(3):
+            out[i, 9 + a] = d[9 + a]
+            out[i, 12 + a] = d[12 + a]
+        q_rotvec(g3[0], g3[1], g3[2], qg)
+        qmul(qp, qg, qe)
+        if qe[0] < 0.0:
+            for a in range(4):
+                qe[a] = -qe[a]
+        s = math.sqrt(qe[1] * qe[1] + qe[2] * qe[2] + qe[3] * qe[3])
+        k = 2.0 / qe[0] if s < 1e-12 else 2.0 * math.atan2(s, qe[0]) / s
+        for a in range(3):
+            out[i, 6 + a] = k * qe[1 + a] + T * lin[6 + a]
+
+
+@njit(cache=True)
+def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows,
+                angles, qdiag, Wm, Wc, scale, r0, Cen, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
+                out_nis, out_cov):
+    """Run a reduced-cost UKF (``mode``: :data:`PREINTEGRATED` or :data:`LINEAR`) over epochs ``ep_k``, in place.
+
+    Arguments as :func:`mwd._ekf.ekf_run`, with ``Wm``, ``Wc`` (31,) Merwe's weights and ``scale`` =
+    n + lambda. Returns ``(-1, 0)`` on success or ``(epoch, stage)`` where the covariance stopped being
+    positive definite: stage 0 before the prediction's sigma points, 1 before the update's, 2 the
+    innovation covariance, 3 the covariance after the update.
+    """
+    n_ep = ep_k.shape[0]
+    ns = 2 * N + 1
+    I15 = np.eye(N)
+    pdth = np.zeros((1, 3))
+    pdv = np.zeros((1, 3))
+    C = np.empty((3, 3))
+    tmp = np.empty(3)
+    Fs = np.zeros((N, N))
+    n_kinds = rows.shape[0]
+    n_z = 0
+    for u in range(n_kinds):
+        n_z += rows[u]
+    kinds = np.empty(n_kinds, np.int64)
+    nrow = np.empty(n_kinds, np.int64)
+    z = np.empty(n_z)
+    Rd = np.empty(n_z)
+    ang = np.zeros(n_z, np.bool_)
+    Z = np.empty((ns, n_z))
+    L = np.empty((N, N))
+    Lz = np.empty((n_z, n_z))
+    D = np.empty((ns, N))
+    Dn = np.empty((ns, N))
+    k_prev = k_start
+    for j in range(n_ep):
+        k = ep_k[j]
+        if k_prev > 0:
+            for a in range(3):
+                pdth[0, a] = dtheta[k_prev - 1, a]
+                pdv[0, a] = dv[k_prev - 1, a]
+        else:
+            pdth[:] = 0.0
+            pdv[:] = 0.0
+        T = dt * (k - k_prev)
+        q_start = q[0].copy()
+        if mode == PREINTEGRATED:
+            slow_couplings(pos[0, 0], pos[0, 2], v[0, 0], v[0, 1], Fs)
+            if not sigma_deviations(P, scale, L, D):
+                return j, 0
+            dV, dP, JR, JVg, JPg, JPa = preintegrate(bg[0], ba[0], dtheta[k_prev:k], dv[k_prev:k], dt, pdth[0])
+        # ---- the mean through the mechanization
+        _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
+        if mode == PREINTEGRATED:
+            propagate_deviations(D, q_start, dV, dP, JR, JVg, JPg, JPa, Fs, T, Dn)
+            qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], Dn)
+            d0 = boxminus_kernel(qX, vX, pX, bgX, baX, qX[0], vX[0], pX[0], bgX[0], baX[0])
+            md = (Wm.reshape(1, ns) @ d0)
+            qm, vm, pm, bgm, bam = boxplus_kernel(qX[0], vX[0], pX[0], bgX[0], baX[0], md)
+            r = boxminus_kernel(qX, vX, pX, bgX, baX, qm[0], vm[0], pm[0], bgm[0], bam[0])
+            P[:, :] = (r * Wc.reshape(ns, 1)).T @ r
+            q[:], v[:], pos[:], bg[:], ba[:] = qm, vm, pm, bgm, bam
+        else:
+            # the EKF's transition matrix (mwd._ekf.ekf_run), at the propagated position and velocity
+            slow_couplings(pos[0, 0], pos[0, 2], v[0, 0], v[0, 1], Fs)
+            qm = np.empty(4)
+            sgn = 1.0 if (q_start[0] * q[0, 0] + q_start[1] * q[0, 1] + q_start[2] * q[0, 2]
+                          + q_start[3] * q[0, 3]) >= 0.0 else -1.0
+            for a in range(4):
+                qm[a] = q_start[a] + sgn * q[0, a]
+            nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
+            for a in range(4):
+                qm[a] /= nq
+            dcm(qm, C)
+            F = Fs.copy()
+            for a in range(3):
+                for b in range(3):
+                    F[6 + a, 9 + b] = -C[a, b]
+                    F[3 + a, 12 + b] = -C[a, b]
+            fb = np.zeros(3)
+            for kk in range(k_prev, k):
+                for a in range(3):
+                    fb[a] += dv[kk, a]
+            for a in range(3):
+                fb[a] = fb[a] / T - ba[0, a]
+            fn = C @ fb
+            F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
+            Phi = I15 + F * T + 0.5 * (F @ F) * T * T
+            P[:, :] = Phi @ P @ Phi.T
+        for a in range(N):
+            P[a, a] += qdiag[a] * T
+        P[:, :] = 0.5 * (P + P.T)
+        k_prev = k
+        # ---- the epoch's updates, stacked in the order of the kinds
+        nu_ = 0
+        m = 0
+        for u in range(n_kinds):
+            if avail[j, u]:
+                nr = rows[u]
+                compiled_noise(u, q[0], tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
+                for a in range(nr):
+                    z[m + a] = tab_z[j, u, a]
+                    ang[m + a] = angles[u, a]
+                kinds[nu_], nrow[nu_] = u, nr
+                counts[u] += 1
+                nu_ += 1
+                m += nr
+        if nu_ > 0:
+            if not sigma_deviations(P, scale, L, D):
+                return j, 1
+            qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], D)
+            for i in range(ns):
+                rr = 0
+                for u in range(nu_):
+                    c = kinds[u]
+                    compiled_model(c, qX[i], vX[i], pX[i], tab_aux[j, c], r0, Cen, Z[i], rr, nrow[u], C, tmp)
+                    rr += nrow[u]
+            ok, dx, Pn, nu, Pzz = unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, Lz)
+            if not ok:
+                return j, 2
+            rr = 0
+            for u in range(nu_):
+                nr = nrow[u]
+                Sk = Pzz[rr:rr + nr, rr:rr + nr].copy()
+                vk = nu[rr:rr + nr].copy()
+                out_nis[j, kinds[u]] = vk @ np.linalg.solve(Sk, vk)
+                rr += nr
+            qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx.reshape(1, N))
+            q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
+            P[:, :] = Pn
+            if not cholesky(P, L):
+                return j, 3
+        out_q[j] = q[0]
+        out_v[j] = v[0]
+        out_pos[j] = pos[0]
+        out_bg[j] = bg[0]
+        out_ba[j] = ba[0]
+        for a in range(N):
+            out_sigma[j, a] = math.sqrt(P[a, a])
+        if out_cov.shape[0] > 0:
+            out_cov[j] = P
+    return -1, 0
