@@ -143,3 +143,163 @@ class ReducedUKF:
                 progress(b, n)
         names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
         return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None)
+
+
+# --------------------------------------------------------------------------
+# the comparison with the full UKF: Monte Carlo draws, side-by-side filter times, the cached table
+# --------------------------------------------------------------------------
+
+#: the NEES groups the comparison reports (:data:`mwd.consistency.GROUPS`)
+NEES_GROUPS = ("position", "velocity", "attitude", "heading")
+
+
+def job_folder(work, case, filter_name):
+    """The Monte Carlo output folder of one case and filter under ``work``: ``<work>/<case>_<filter>``."""
+    from pathlib import Path
+
+    return Path(work) / f"{case}_{filter_name}"
+
+
+def comparison_draws(cases, filter_names, seeds, work, workers=1):
+    """Run (or resume) :func:`mwd.montecarlo.run_job` for every case and filter; the per-draw rows.
+
+    Parameters
+    ----------
+    cases : list of str
+        Scenario names (``"case1"`` ...) or YAML paths (:func:`mwd.scenarios.load_scenario`).
+    filter_names : list of str
+        Filters of :data:`mwd.scenarios.FILTERS`.
+    seeds : list of int
+        Consecutive seeds of the draws.
+    work : path
+        Folder holding one job folder per case and filter (:func:`job_folder`); draws already there are kept.
+    workers : int
+        Dask worker processes of each job.
+
+    Returns
+    -------
+    draws : pandas.DataFrame
+        One row per case, filter and seed: ``case``, ``filter`` and :data:`mwd.montecarlo.DRAW_COLUMNS`.
+    epochs : dict
+        ``(case, filter) ->`` the job's kept epochs (:func:`mwd.montecarlo.read_results`).
+    """
+    import pandas as pd
+
+    from . import montecarlo, scenarios
+
+    seeds = [int(s) for s in seeds]
+    if not seeds or seeds != list(range(seeds[0], seeds[0] + len(seeds))):
+        raise ValueError(f"seeds: {seeds!r} must be consecutive whole numbers")
+    rows, epochs = [], {}
+    for case in cases:
+        scn = scenarios.load_scenario(case)
+        for f in filter_names:
+            scenarios.check_filter(f)
+            out = job_folder(work, case, f)
+            d, e = montecarlo.run_job(scn, f, len(seeds), out, first_seed=seeds[0], workers=workers,
+                                      resume=out.exists())
+            d = d.sort_values("seed").reset_index(drop=True)
+            d.insert(0, "filter", f)
+            d.insert(0, "case", case)
+            rows.append(d)
+            epochs[(case, f)] = e
+    return pd.concat(rows, ignore_index=True), epochs
+
+
+def filter_times(case, filter_names, seed=1, repeats=1):
+    """``Result.timings["filter"]`` (s) of each filter on one draw, run side by side in this process.
+
+    The filters take turns (``repeats`` rounds); the best of the rounds is kept for each. The first
+    round follows one untimed run of each filter (numba loads or compiles its kernels on first use).
+    Returns a dict ``filter -> seconds``.
+    """
+    from . import scenarios
+
+    scn = scenarios.load_scenario(case)
+    shared = scenarios.error_free(scn)
+    best = {}
+    for f in filter_names:
+        scenarios.run(scn, f, seed=seed, shared=shared)
+    for _ in range(int(repeats)):
+        for f in filter_names:
+            t = scenarios.run(scn, f, seed=seed, shared=shared).timings["filter"]
+            best[f] = min(best.get(f, float("inf")), t)
+    return best
+
+
+def comparison_table(draws, epochs, times=None):
+    """The table of the comparison: per case and filter, the mean RMS columns, NEES shares and filter time.
+
+    Parameters
+    ----------
+    draws, epochs : the output of :func:`comparison_draws`.
+    times : dict, optional
+        ``(case, filter) -> seconds`` from :func:`filter_times` (NaN where missing).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case and filter: ``case``, ``filter``, ``draws`` (int, those whose covariance
+        stayed positive definite), ``seed_first``, ``seed_last``, the mean of each
+        :data:`mwd.metrics.RMS_COLUMNS`, ``nees_inside_<group>`` (the fraction of kept epochs whose
+        average NEES over the draws is inside the 95 % bounds, :func:`mwd.montecarlo.nees_summary`)
+        for :data:`NEES_GROUPS`, and ``filter_s``.
+    """
+    import pandas as pd
+
+    from . import metrics, montecarlo
+
+    out = []
+    for (case, f), d in draws.groupby(["case", "filter"], sort=False):
+        ok = d[d.positive_definite.astype(bool)]
+        row = {"case": case, "filter": f, "draws": int(len(ok)), "seed_first": int(d.seed.min()),
+               "seed_last": int(d.seed.max())}
+        row.update({c: float(ok[c].mean()) for c in metrics.RMS_COLUMNS})
+        v = montecarlo.nees_summary(epochs[(case, f)])
+        for g in NEES_GROUPS:
+            row[f"nees_inside_{g}"] = float(v.loc[g, "inside"]) if g in v.index else float("nan")
+        row["filter_s"] = float((times or {}).get((case, f), float("nan")))
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+#: where the cached comparison lives (under :data:`mwd.paths.DATA_DIR`)
+TABLE_FILE = "results/reduced_ukf.csv"
+DRAWS_FILE = "results/reduced_ukf_draws.csv"
+
+
+def write_csv(frame, path, provenance):
+    """Write ``frame`` to ``path`` as CSV under ``#`` comment lines (``provenance``, a dict), floats as
+    pandas writes them by default (the shortest repr: they read back bit for bit)."""
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    head = "".join(f"# {k}: {v}\n" for k, v in provenance.items())
+    path.write_text(head + frame.to_csv(index=False))
+
+
+def read_csv(path=None, which="table"):
+    """Read the cached comparison (``which="table"``) or its per-draw rows (``"draws"``) and its provenance.
+
+    Returns ``(frame, provenance)``; ValueError naming the file when it is missing.
+    """
+    from pathlib import Path
+
+    import pandas as pd
+
+    from .paths import DATA_DIR
+
+    if path is None:
+        path = DATA_DIR / (TABLE_FILE if which == "table" else DRAWS_FILE)
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no cached comparison (run tools/results_reduced.py)")
+    prov = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("#"):
+                break
+            k, _, v = line[1:].strip().partition(": ")
+            prov[k] = v
+    return pd.read_csv(path, comment="#", float_precision="round_trip"), prov

@@ -150,7 +150,7 @@ def preintegrate(bg, ba, dtheta, dv, dt, pdth):
     With the bias-corrected increments ``w_k = dtheta_k - b_g dt``, ``u_k = dv_k - b_a dt``, the
     rotation ``R_k`` from the body at sample ``k`` to the body at the start (``R_0 = I``,
     ``R_{k+1} = R_k Exp(w_k)`` with the mechanization's coning term; ``pdth`` the increment before
-    the epoch) and ``f_k = R_k u_k``: ``dV = sum f_k``, ``dP = sum (dV_k + f_k / 2) dt`` (``dV_k``
+    the epoch) and ``f_k = R_k (u_k + w_k x u_k / 2)``: ``dV = sum f_k``, ``dP = sum (dV_k + f_k / 2) dt`` (``dV_k``
     the sum before ``k``), and for a gyro-bias change ``db_g`` and accelerometer-bias change ``db_a``
     (first order, Forster et al. 2017, in the start frame): attitude ``J_R db_g`` with
     ``J_R = -dt sum R_k``, velocity ``J_Vg db_g + J_R db_a`` with ``J_Vg = -sum [f_k x] J_R,k``,
@@ -177,8 +177,13 @@ def preintegrate(bg, ba, dtheta, dv, dt, pdth):
             w[a] = dtheta[k, a] - bg[a] * dt
             u[a] = dv[k, a] - ba[a] * dt
         dcm(r, R)
+        # the sample's velocity increment with the rotation during the sample (the mechanization's
+        # 0.5 dtheta x dv), resolved at the start of the sample
+        s0 = u[0] + 0.5 * (w[1] * u[2] - w[2] * u[1])
+        s1 = u[1] + 0.5 * (w[2] * u[0] - w[0] * u[2])
+        s2 = u[2] + 0.5 * (w[0] * u[1] - w[1] * u[0])
         for a in range(3):
-            f[a] = R[a, 0] * u[0] + R[a, 1] * u[1] + R[a, 2] * u[2]
+            f[a] = R[a, 0] * s0 + R[a, 1] * s1 + R[a, 2] * s2
         for a in range(3):
             # position first (velocity before this sample plus half of its increment)
             dP[a] += (dV[a] + 0.5 * f[a]) * dt
