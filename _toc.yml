@@ -15,6 +15,7 @@ parts:
       - file: book/ch05_0_filters
       - file: book/ch05_1_ukf_cases
       - file: book/ch05_2_ekf_comparison
+      - file: book/ch05_3_reduced_ukf
       - file: book/ch06_conclusions
   - caption: Back matter
     chapters:

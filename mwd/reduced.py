@@ -303,3 +303,33 @@ def read_csv(path=None, which="table"):
             k, _, v = line[1:].strip().partition(": ")
             prov[k] = v
     return pd.read_csv(path, comment="#", float_precision="round_trip"), prov
+
+
+FILTER_LABELS = {"ukf": "full UKF", "ukf-reduced": "reduced UKF", "ekf": "EKF"}
+
+
+def reader_table(table, group, filter_names=("ukf", "ukf-reduced")):
+    """One group of the cached comparison for readers: per case a row per filter and the ratio to the first.
+
+    ``table``: :func:`comparison_table` (or :func:`read_csv`); ``group``: a key of
+    :data:`mwd.metrics.RMS_GROUPS`. Columns ``case``, ``filter`` and the group's headers of
+    :data:`mwd.metrics.RMS_HEADERS`; RMS to three significant digits, ratios to three decimals.
+    """
+    import pandas as pd
+
+    from .metrics import RMS_GROUPS, RMS_HEADERS
+
+    if group not in RMS_GROUPS:
+        raise ValueError(f"group: {group!r} is not one of {', '.join(RMS_GROUPS)}")
+    cols = list(RMS_GROUPS[group])
+    rows = []
+    for case, t in table.groupby("case", sort=False):
+        t = t.set_index("filter")
+        base = t.loc[filter_names[0], cols]
+        for f in filter_names:
+            rows.append([case.replace("case", "Case "), FILTER_LABELS.get(f, f),
+                         *(f"{v:.3g}" for v in t.loc[f, cols])])
+        for f in filter_names[1:]:
+            rows.append(["", f"ratio {FILTER_LABELS.get(f, f)} / {FILTER_LABELS.get(filter_names[0])}",
+                         *(f"{v:.3f}" for v in t.loc[f, cols] / base)])
+    return pd.DataFrame(rows, columns=["case", "filter", *(RMS_HEADERS[c] for c in cols)])
