@@ -68,7 +68,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._kernels import reduced as _kr
-from .filters import N_STATES, Estimates, FilterConfig, FilterDivergence, NavStates, merwe_weights
+from .filters import N_STATES, Estimates, FilterDivergence, merwe_weights
 from .updates import KIND_NAMES, origin_frame, tabulate
 
 #: the ways the covariance crosses a filter cycle
@@ -86,9 +86,9 @@ class ReducedUKF:
 
     Parameters
     ----------
-    x0 : NavStates
+    x0 : mwd.filters.NavStates
         The initial state (a batch of 1).
-    fcfg : FilterConfig
+    fcfg : mwd.filters.FilterConfig
         Noise, initial uncertainty and sigma-point parameters (as :class:`mwd.filters.UKF`).
     prediction : {"preintegrated", "linear"}
         How the covariance crosses a cycle (module docstring).
@@ -96,7 +96,7 @@ class ReducedUKF:
 
     name = "ukf-reduced"
 
-    def __init__(self, x0: NavStates, fcfg: FilterConfig, prediction: str = "preintegrated"):
+    def __init__(self, x0, fcfg, prediction="preintegrated"):
         if prediction not in PREDICTIONS:
             raise ValueError(f"prediction: {prediction!r} must be one of {', '.join(map(repr, PREDICTIONS))}")
         self.prediction = prediction
@@ -107,9 +107,10 @@ class ReducedUKF:
         self.scale = fcfg.alpha ** 2 * (N_STATES + fcfg.kappa)
         self.t = 0.0
 
-    def run_compiled(self, imu, meas, origin, k_start, progress=None, full_cov=False) -> Estimates:
+    def run_compiled(self, imu, meas, origin, k_start, progress=None, full_cov=False):
         """Run from IMU sample ``k_start`` through every epoch of ``meas`` (what :func:`mwd.filters.run_filter`
-        calls); :class:`mwd.filters.FilterDivergence` names the time, the updates and the step."""
+        calls); returns the :class:`mwd.filters.Estimates`. :class:`mwd.filters.FilterDivergence` names the
+        time, the updates and the step."""
         fc = self.cfg
         epochs = np.nonzero(meas.k > k_start)[0]
         n = epochs.size
@@ -206,12 +207,15 @@ def comparison_draws(cases, filter_names, seeds, work, workers=1):
     return pd.concat(rows, ignore_index=True), epochs
 
 
+_WARM = set()
+
+
 def filter_times(case, filter_names, seed=1, repeats=1):
     """``Result.timings["filter"]`` (s) of each filter on one draw, run side by side in this process.
 
-    The filters take turns (``repeats`` rounds); the best of the rounds is kept for each. The first
-    round follows one untimed run of each filter (numba loads or compiles its kernels on first use).
-    Returns a dict ``filter -> seconds``.
+    The filters take turns (``repeats`` rounds); the best of the rounds is kept for each. A filter
+    this process has not timed yet first runs once untimed (numba loads or compiles its kernels on
+    first use). Returns a dict ``filter -> seconds``.
     """
     from . import scenarios
 
@@ -219,7 +223,9 @@ def filter_times(case, filter_names, seed=1, repeats=1):
     shared = scenarios.error_free(scn)
     best = {}
     for f in filter_names:
-        scenarios.run(scn, f, seed=seed, shared=shared)
+        if f not in _WARM:
+            scenarios.run(scn, f, seed=seed, shared=shared)
+            _WARM.add(f)
     for _ in range(int(repeats)):
         for f in filter_names:
             t = scenarios.run(scn, f, seed=seed, shared=shared).timings["filter"]
