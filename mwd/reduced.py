@@ -170,8 +170,8 @@ def comparison_draws(cases, filter_names, seeds, work, workers=1):
         Scenario names (``"case1"`` ...) or YAML paths (:func:`mwd.scenarios.load_scenario`).
     filter_names : list of str
         Filters of :data:`mwd.scenarios.FILTERS`.
-    seeds : list of int
-        Consecutive seeds of the draws.
+    seeds : list of int, or dict
+        Consecutive seeds of the draws, or ``case -> list of int`` (each case its own).
     work : path
         Folder holding one job folder per case and filter (:func:`job_folder`); draws already there are kept.
     workers : int
@@ -188,11 +188,12 @@ def comparison_draws(cases, filter_names, seeds, work, workers=1):
 
     from . import montecarlo, scenarios
 
-    seeds = [int(s) for s in seeds]
-    if not seeds or seeds != list(range(seeds[0], seeds[0] + len(seeds))):
-        raise ValueError(f"seeds: {seeds!r} must be consecutive whole numbers")
+    per_case = seeds if isinstance(seeds, dict) else {case: seeds for case in cases}
     rows, epochs = [], {}
     for case in cases:
+        seeds = [int(s) for s in per_case[case]]
+        if not seeds or seeds != list(range(seeds[0], seeds[0] + len(seeds))):
+            raise ValueError(f"seeds: {seeds!r} must be consecutive whole numbers")
         scn = scenarios.load_scenario(case)
         for f in filter_names:
             scenarios.check_filter(f)
