@@ -309,7 +309,9 @@ def read_csv(path=None, which="table"):
                 break
             k, _, v = line[1:].strip().partition(": ")
             prov[k] = v
-    return pd.read_csv(path, comment="#", float_precision="round_trip"), prov
+    # pandas 3 parses floats exactly by default; before it, only the "round_trip" parser does
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    return pd.read_csv(path, comment="#", **exact), prov
 
 
 FILTER_LABELS = {"ukf": "full UKF", "ukf-reduced": "reduced UKF", "ekf": "EKF"}
