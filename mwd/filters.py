@@ -416,7 +416,7 @@ def kind_nis(nu, S, sizes):
 
 def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False,
                smooth=False, inflate=None, gate=None, gate_inflate=None, max_consecutive=3) -> Estimates:
-    """Run ``filt`` (UKF or EKF) from IMU sample ``k_start`` through every epoch of ``meas``.
+    """Run ``filt`` (UKF, EKF or :class:`mwd.reduced.ReducedUKF`) from IMU sample ``k_start`` through every epoch of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
     since the last epoch, then apply the updates of the epoch stacked into
@@ -443,6 +443,11 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth, inflate, gate,
                                  gate_inflate, max_consecutive)
+    if hasattr(filt, "run_compiled"):  # a filter that runs its own compiled loop (mwd.reduced.ReducedUKF)
+        if smooth or inflate is not None or gate is not None:
+            raise ValueError(f"{filt.name}: the smoother and the shock recovery run with the ukf and ekf "
+                             "filters only")
+        return filt.run_compiled(imu, meas, origin, k_start, progress, full_cov)
     epochs = np.nonzero(meas.k > k_start)[0]
     n = epochs.size
     _check_recovery(inflate, gate, n, gate_inflate)

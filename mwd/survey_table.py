@@ -182,11 +182,12 @@ def from_estimates(name, est, origin, idx, md) -> SurveySolution:
 
 
 def run_survey(res, step=None) -> pd.DataFrame:
-    """The ``survey.csv`` table of a run of :func:`mwd.scenarios.run` made with ``smooth=True``:
-    the ``forward`` and ``smoothed`` solutions at its stations (and every ``step`` m of MD)."""
-    if res.smoothed is None:
-        raise ValueError("result: no smoothed estimates (run the scenario with smooth=True)")
+    """The ``survey.csv`` table of a run of :func:`mwd.scenarios.run`: the ``forward`` solution at its
+    stations (and every ``step`` m of MD), and the ``smoothed`` one when the run was made with
+    ``smooth=True`` (the reduced-cost UKF has no smoother: forward only)."""
     idx, md = survey_epochs(res.estimates, res.ref, step)
     origin = res.scenario.plan.surface
-    return survey_frame([from_estimates("forward", res.estimates, origin, idx, md),
-                         from_estimates("smoothed", res.smoothed, origin, idx, md)])
+    solutions = [from_estimates("forward", res.estimates, origin, idx, md)]
+    if res.smoothed is not None:
+        solutions.append(from_estimates("smoothed", res.smoothed, origin, idx, md))
+    return survey_frame(solutions)
