@@ -23,6 +23,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
+    magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
+        cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
+        declination_sigma_deg, dip_sigma_deg, total_sigma_nT}, corrections: [short_collar, multi_station, ins],
+        ins_walk_deg_per_sqrt_h, ins_drift_deg_per_h
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the
@@ -40,13 +44,13 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import sensors, strapdown
+from . import interference, sensors, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter")
+        "filter", "magnetics")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms"),
@@ -91,6 +95,8 @@ class Scenario:
     #: or ``"vibrating"``, the reference plus the vibration the tool makes
     #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows
     velocity_truth: str = "mean"
+    #: drill-string interference, the tool's reference field and the corrections (None: none of them)
+    magnetics: interference.MagneticsConfig | None = None
 
 
 def _given(**kw):
@@ -261,8 +267,12 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         magnetics.parse_date(date)
     seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
     truth = root["velocity_truth"].choice(("mean", "vibrating"), "mean")
+    mcfg = None
+    if not root["magnetics"].missing:
+        mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
+                                                profile.stations.t_start_s.to_numpy())
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source), truth)
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth, mcfg)
 
 
 def load_scenario(path) -> Scenario:
@@ -291,6 +301,8 @@ class Result:
     errors: object
     rms: object
     timings: dict = field(default_factory=dict)
+    #: the tool's reference field (the true field plus the drawn reference errors of ``scenario.magnetics``)
+    reference_field: object = None
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
@@ -350,11 +362,15 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    mcfg = scn.magnetics
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal)
+                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
     timings["sensor errors"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     field_ = magnetics.field_at(scn.plan.surface, scn.date)
+    if mcfg is not None and mcfg.reference_errors is not None:
+        # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
+        field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
     acfg = scn.aiding
     if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
         # the filter is told the vibration level of the drilling mode (not the draws)
@@ -372,7 +388,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
-    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)
+    return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, field_)
 
 
 def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):

@@ -453,7 +453,7 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
 
 
 def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment = Environment(), seed=0,
-            terms=TERMS, mag_ideal=None) -> Measured:
+            terms=TERMS, mag_ideal=None, interference=None) -> Measured:
     """Measured IMU (and magnetometer) data: ``ideal`` plus the errors of ``model`` in ``env``.
 
     Parameters
@@ -470,6 +470,9 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
         The terms to apply (names in :data:`TERMS`); the rest are off.
     mag_ideal : (n + 1, 3), optional
         Error-free magnetometer readings at the reference samples (nT).
+    interference : mwd.interference.Interference, optional
+        Drill-string interference added to the magnetometer readings (body
+        axes, the BHA in the hole at each sample); it draws nothing.
     """
     terms = tuple(terms)
     unknown = [t for t in terms if t not in TERMS]
@@ -520,6 +523,8 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
             mag = mag * (1.0 + s) + b + [0.0, p.axial_interference, 0.0]
             if p.noise:
                 mag += r.normal(0.0, p.noise, mag.shape)
+        if interference is not None:
+            mag += interference.field_b(ref.t)
     return Measured(IMUData(ideal.t.copy(), gyro, accel, dt), mag, T_ref, vibration_level(ref, env), consts, terms,
                     vib_velocity)
 
