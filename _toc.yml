@@ -16,6 +16,7 @@ parts:
       - file: book/ch05_1_ukf_cases
       - file: book/ch05_2_ekf_comparison
       - file: book/ch06_conclusions
+      - file: book/ch08_harsh_hole
   - caption: Back matter
     chapters:
       - file: book/api

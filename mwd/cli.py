@@ -252,6 +252,12 @@ def _cmd_simulate(args):
         res = _run_scenario(scn, args)
         table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
         text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
+        if scn.magnetics is not None and (scn.magnetics.corrections or scn.magnetics.interference is not None):
+            from . import interference
+
+            summary = interference.run_summary(res)
+            text += ("magnetic corrections at the stations (INS headings: this run's filter):\n"
+                     + summary.to_string(float_format=lambda v: f"{v:.3f}") + "\n")
         if out is not None:
             out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
             out.write_csv("estimates.csv", _estimates_frame(res))

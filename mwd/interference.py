@@ -932,3 +932,24 @@ def scenario_monte_carlo(scn, draws=20, seed=None, gyro=None, methods=METHODS):
     st = stations_of(scn.plan, scn.schedule)
     return monte_carlo(st, field_at(scn.plan.surface, scn.date), sm, mcfg.interference, mcfg.reference_errors,
                        draws=draws, seed=scn.seed if seed is None else seed, methods=methods)
+
+
+def correction_map(true_field: MagneticField, model: StationModel, interference: Interference,
+                   reference_errors: ReferenceErrors | None, inc_deg, azi_mag_deg, draws=10, seed=0,
+                   toolface_step=120.0 * DEG, methods=METHODS, **stations_kw):
+    """Azimuth RMS (deg) of each method on a grid of straight holds: ``{method: (n_inc, n_azi)}``.
+
+    Cell ``(i, j)``: a well of :func:`synthetic_stations` (vertical, a build,
+    a hold) holding inclination ``inc_deg[i]`` at magnetic azimuth
+    ``azi_mag_deg[j]``; ``draws`` draws of :func:`monte_carlo` each.
+    """
+    out = {m: np.empty((len(inc_deg), len(azi_mag_deg))) for m in methods}
+    for i, inc in enumerate(inc_deg):
+        for j, am in enumerate(azi_mag_deg):
+            st = synthetic_stations(inc * DEG, am * DEG + true_field.declination, toolface_step=toolface_step,
+                                    **stations_kw)
+            r = monte_carlo(st, true_field, model, interference, reference_errors, draws=draws,
+                            seed=seed + 1000 * i + j, methods=methods)
+            for m in methods:
+                out[m][i, j] = r[m]
+    return out

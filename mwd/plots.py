@@ -1235,3 +1235,43 @@ def nees_figure(average, groups=("position", "velocity", "attitude", "heading"),
         axs[0, 0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
+    """Azimuth RMS of each magnetic correction over hold inclination and magnetic azimuth, one panel each.
+
+    ``maps``: ``{method: (n_inc, n_azi)}`` in degrees (:func:`mwd.interference.correction_map`).
+    Each cell is annotated with its value; the method with the smallest value in a cell gets a star
+    in that cell of its panel. Colours are clipped at ``vmax`` degrees.
+    """
+    import matplotlib.pyplot as plt
+
+    names = list(maps)
+    labels = labels or {m: m.replace("_", " ") for m in names}
+    stack = np.stack([maps[m] for m in names])
+    best = np.argmin(stack, axis=0)
+    ncol = 2 if len(names) > 1 else 1
+    nrow = -(-len(names) // ncol)
+    fig, axs = plt.subplots(nrow, ncol, figsize=(3.6 * ncol + 1.0, 3.0 * nrow), sharex=True, sharey=True,
+                            constrained_layout=True, squeeze=False)
+    x = np.arange(len(azi_mag_deg))
+    y = np.arange(len(inc_deg))
+    for ax in axs.flat[len(names):]:
+        ax.set_visible(False)
+    for k, (ax, m) in enumerate(zip(axs.flat, names)):
+        im = ax.pcolormesh(x, y, np.minimum(maps[m], vmax), vmin=0.0, vmax=vmax, cmap="viridis", shading="nearest")
+        for i in y:
+            for j in x:
+                v = maps[m][i, j]
+                star = "*" if best[i, j] == k else ""
+                ax.text(j, i, f"{v:.2f}{star}", ha="center", va="center", fontsize=7,
+                        color="white" if v < 0.6 * vmax else "black")
+        ax.set_xticks(x, [f"{a:g}" for a in azi_mag_deg])
+        ax.set_yticks(y, [f"{i:g}" for i in inc_deg])
+        ax.set_title(labels[m], fontsize=9)
+        if k // ncol == nrow - 1:
+            ax.set_xlabel("magnetic azimuth (deg)")
+        if k % ncol == 0:
+            ax.set_ylabel("hold inclination (deg)")
+    fig.colorbar(im, ax=axs, label="azimuth RMS (deg)", shrink=0.9)
+    return fig
