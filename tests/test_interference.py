@@ -206,8 +206,8 @@ def test_simulate_prints_the_corrections_summary(tmp_path, capsys):
 
     plan = tmp_path / "plan.yaml"
     plan.write_text("name: short\ntype: build-hold\nunits: m\nsurface_lat: 51.2123\nsurface_lon: -114.0248\n"
-                    "surface_elevation: 1119\nkop_tvd: 20\nbuild_rate: 8.4\ntarget_tvd: 120\ntarget_north: 10\n"
-                    "target_east: 60\n")
+                    "surface_elevation: 1119\nkop_tvd: 20\nbuild_rate: 8.4\ntarget_tvd: 220\ntarget_north: 10\n"
+                    "target_east: 120\n")
     d = _scenario_dict()
     d.update(plan=str(plan), schedule={"speed_mps": 0.2, "stop_s": 60, "initial_s": 300})
     p = tmp_path / "itf.yaml"
