@@ -53,6 +53,8 @@ from .units import DEG, HOUR, wrap_2pi, wrap_pi
 CORRECTIONS = ("short_collar", "multi_station", "ins")
 #: the columns of :func:`compare` and of the summary tables
 METHODS = ("uncorrected",) + CORRECTIONS
+#: a further method :func:`compare` knows: the INS estimate from the headings alone (no field residuals)
+INS_HEADINGS = "ins_headings"
 #: below this inclination (rad) a heading is the bearing of body z (as :class:`mwd.aiding.AidingConfig`)
 VERTICAL_INCLINATION = 5.0 * DEG
 
@@ -675,7 +677,7 @@ def simulate_stations(stations: Stations, true_field: MagneticField, model: Stat
 
 
 def compare(stations: Stations, draw: StationDraw, model: StationModel, methods=METHODS, min_angle=5.0 * DEG,
-            msa_sigma=50.0, msa_scale=True, groups=None, ins_alone=False):
+            msa_sigma=50.0, msa_scale=True, groups=None):
     """True-azimuth errors (rad) at the stations for each method: a dict ``method -> (n,)`` plus ``"defined"``,
     the stations where the short-collar correction is defined (elsewhere its value is the uncorrected one).
 
@@ -684,8 +686,9 @@ def compare(stations: Stations, draw: StationDraw, model: StationModel, methods=
     :data:`VERTICAL_INCLINATION` get NaN (no azimuth there). ``groups``:
     the BHA of each station; multi-station analysis then runs on each BHA's
     stations alone (as it is done in practice: a new BHA, a new
-    correction) and the INS estimate has one bias per BHA. ``ins_alone``:
-    the INS estimate from the headings only (without the field residuals).
+    correction) and the INS estimate has one bias per BHA. Besides
+    :data:`METHODS`, ``methods`` may name :data:`INS_HEADINGS`: the INS
+    estimate from the headings only (without the field residuals).
     """
     ref = draw.reference
     f, B = draw.f_b, draw.B_b
@@ -711,12 +714,13 @@ def compare(stations: Stations, draw: StationDraw, model: StationModel, methods=
                                sigma=msa_sigma, scale=msa_scale)
             azi[sel] = ms.azi_mag
         out["multi_station"] = err(azi)
-    if "ins" in methods:
-        ie = ins_estimate(f, B, draw.heading_ins, stations.t, ref.declination, max(model.walk, 1e-9),
-                          noise=0.05 * DEG, drift_prior=max(model.drift, 1e-12), groups=g_idx,
-                          reference=None if ins_alone else ref, sigma=msa_sigma,
-                          scale_prior=max(10 * model.mag_scale, 1e-3) if msa_scale else None)
-        out["ins"] = err(ie.azi_mag)
+    for name, with_field in (("ins", True), (INS_HEADINGS, False)):
+        if name in methods:
+            ie = ins_estimate(f, B, draw.heading_ins, stations.t, ref.declination, max(model.walk, 1e-9),
+                              noise=0.05 * DEG, drift_prior=max(model.drift, 1e-12), groups=g_idx,
+                              reference=ref if with_field else None, sigma=msa_sigma,
+                              scale_prior=max(10 * model.mag_scale, 1e-3) if msa_scale else None)
+            out[name] = err(ie.azi_mag)
     return out
 
 
