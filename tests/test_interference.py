@@ -32,7 +32,8 @@ def test_short_collar_one_station_by_hand():
     inc, azi_m, tf = 50.0 * DEG, 120.0 * DEG, 30.0 * DEG
     f, B = magnetics.sensor_readings(inc, azi_m, tf, FIELD)
     # the axial reading is the field's projection on the tool axis: B (cos I sin D + sin I cos D cos A_m)
-    B_axial = FIELD.total * (math.cos(inc) * math.sin(FIELD.dip) + math.sin(inc) * math.cos(FIELD.dip) * math.cos(azi_m))
+    D = FIELD.dip
+    B_axial = FIELD.total * (math.cos(inc) * math.sin(D) + math.sin(inc) * math.cos(D) * math.cos(azi_m))
     assert B[1] == pytest.approx(B_axial, abs=1e-6)
     Bm = B + [0.0, 300.0, 0.0]
     # uncorrected: eq. 1.3 on the biased readings, off by about -300 sin I sin A_m / B_h (Williamson 2000)
