@@ -24,6 +24,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
+    magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
+        cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
+        declination_sigma_deg, dip_sigma_deg, total_sigma_nT}, corrections: [short_collar, multi_station, ins],
+        ins_walk_deg_per_sqrt_h, ins_drift_deg_per_h
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the
@@ -42,14 +46,14 @@ import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
 from . import reduced
-from . import sensors, shocks, smoother, strapdown
+from . import interference, sensors, shocks, smoother, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
 from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter", "shock_detection")
+        "filter", "shock_detection", "magnetics")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms"),
@@ -97,6 +101,8 @@ class Scenario:
     velocity_truth: str = "mean"
     #: what the filter does about shocks (:mod:`mwd.shocks`; off unless the file asks)
     shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
+    #: drill-string interference, the tool's reference field and the corrections (None: none of them)
+    magnetics: interference.MagneticsConfig | None = None
 
 
 def _given(**kw):
@@ -279,8 +285,12 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             probability=sd["probability"].number(None, positive=True),
             guard_s=sd["guard_s"].number(None, positive=True),
             assumed_peak=_scaled(sd["assumed_peak_g"].number(None, nonnegative=True), G0)))
+    mcfg = None
+    if not root["magnetics"].missing:
+        mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
+                                                profile.stations.t_start_s.to_numpy())
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection)
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg)
 
 
 def load_scenario(path) -> Scenario:
@@ -315,6 +325,8 @@ class Result:
     smoothed: filters.Estimates | None = None
     smoothed_errors: object = None
     smoothed_rms: object = None
+    #: the tool's reference field (the true field plus the drawn reference errors of ``scenario.magnetics``)
+    reference_field: object = None
 
 
 def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
@@ -387,11 +399,15 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    mcfg = scn.magnetics
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal)
+                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
     timings["sensor errors"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     field_ = magnetics.field_at(scn.plan.surface, scn.date)
+    if mcfg is not None and mcfg.reference_errors is not None:
+        # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
+        field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
     acfg = scn.aiding
     if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
         # the filter is told the vibration level of the drilling mode (not the draws)
@@ -415,7 +431,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
     log = shock_log(spans, measured, est) if det.active else None
-    res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, shock_log=log)
+    res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, shock_log=log,
+                 reference_field=field_)
     if smooth:
         t0 = time.perf_counter()
         res.smoothed = smoother.smooth(est)
