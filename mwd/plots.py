@@ -1346,6 +1346,8 @@ def shock_figure(errors, window, intervals=(), title=""):
     axs[-1].set_xlabel("time (s)")
     if title:
         axs[0].set_title(title)
+    fig.tight_layout()
+    return fig
 
 
 def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outages=(), title="", linthresh=None):
@@ -1381,6 +1383,7 @@ def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outa
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    return fig
 
 
 def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
