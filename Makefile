@@ -17,7 +17,7 @@ EXEC   := $(BIN)/python tools/execute_notebooks.py --jobs $(JOBS)
 export PATH := $(BIN):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: setup book test unit notebooks benchmarks layout clean
+.PHONY: setup book test unit notebooks benchmarks layout results clean
 
 # the package is installed with its dependencies checked (no --no-deps): a dependency that
 # pyproject.toml declares and requirements.txt lacks is installed, not hidden
@@ -49,6 +49,11 @@ test: unit notebooks
 layout: book
 	$(BIN)/python -m pip install --quiet 'playwright>=1.40'
 	$(BIN)/python tools/check_layout.py --html _build/html
+
+# the Monte Carlo jobs the book reads (mwd.results.JOBS), cached in data/results; a current job is skipped
+# (an hour or two on 2 cores for all of them; tools/make_results.py JOB ... runs some)
+results: setup
+	$(BIN)/python tools/make_results.py
 
 benchmarks: setup
 	@for f in benchmarks/*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

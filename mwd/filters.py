@@ -115,6 +115,9 @@ class FilterConfig:
     alpha: float = 0.5
     beta: float = 2.0
     kappa: float = 0.0
+    #: the MD error in the reported position covariance (:func:`consider_md_error`): ``"off"``, ``"add"`` its
+    #: variance along the tool axis, or ``"floor"`` the along-hole variance at no less than it
+    consider_md_error: str = "off"
 
     def Q(self, dt):
         """Process noise covariance over ``dt`` seconds (diagonal)."""
@@ -629,3 +632,115 @@ def velocity_jacobian(x: NavStates):
     H[:, VEL] = C_nb
     H[:, ATT] = C_nb @ _skew(v)
     return H
+
+
+def config_from_sensors(model, environment=None, base=None) -> FilterConfig:
+    """A :class:`FilterConfig` whose noise densities and initial bias sigmas come from a sensor model.
+
+    Parameters
+    ----------
+    model : mwd.sensors.SensorModel
+        The unit's error model (SI units, :class:`mwd.sensors.TriadErrors`).
+    environment : mwd.sensors.Environment, optional
+        With it, the gyros' angle random walk is that of the drilling
+        vibration level, ``white_noise * (1 + n_V V)`` (eq. 4.10); without,
+        the quiet ``white_noise``.
+    base : FilterConfig, optional
+        The values the model does not give (position and velocity noise,
+        the initial position, velocity and attitude sigmas, the sigma-point
+        scheme, and any term the model leaves at zero); Table 5-1's filter
+        (``FilterConfig()``) by default.
+
+    Returns
+    -------
+    FilterConfig
+        ``q_att``: the gyro angle random walk (rad/sqrt(s)); ``q_vel``: the
+        accelerometer velocity random walk (m/s/sqrt(s)); ``q_bg`` and
+        ``q_ba``: the bias random walk and the bias instability's
+        Gauss-Markov process as a driving noise, ``sqrt(random_walk^2 + 2
+        sigma^2 / tau)`` with ``sigma = bias_instability / GM_ADEV_PEAK``
+        and ``tau`` its correlation time (rad/s/sqrt(s), m/s^2/sqrt(s));
+        initial bias sigmas ``sqrt(bias^2 + sigma^2)`` (rad/s, m/s^2) - the
+        run-to-run bias and the in-run one's steady state. A term the model
+        sets to zero keeps ``base``'s value.
+    """
+    from dataclasses import replace
+
+    from .allan import GM_ADEV_PEAK
+
+    base = FilterConfig() if base is None else base
+
+    def bias_terms(p):
+        gm = p.bias_instability / GM_ADEV_PEAK
+        q = math.sqrt(p.random_walk ** 2 + 2.0 * gm ** 2 / p.bias_correlation_time)
+        return q, math.hypot(p.bias, gm)
+
+    g, a = model.gyro, model.accel
+    arw = g.white_noise
+    if environment is not None:
+        arw *= 1.0 + g.vibration_noise * environment.vibration_drilling
+    q_bg, p_bg = bias_terms(g)
+    q_ba, p_ba = bias_terms(a)
+    p0 = list(base.p0)
+    if p_bg > 0:
+        p0[BG] = [p_bg] * 3
+    if p_ba > 0:
+        p0[BA] = [p_ba] * 3
+    pick = lambda v, old: float(v) if v > 0 else old  # noqa: E731
+    return replace(base, q_att=pick(arw, base.q_att), q_vel=pick(a.white_noise, base.q_vel),
+                   q_bg=pick(q_bg, base.q_bg), q_ba=pick(q_ba, base.q_ba), p0=tuple(float(v) for v in p0))
+
+
+def consider_md_error(est: Estimates, md_sigma: float, floor: bool = False) -> Estimates:
+    """The estimates with the MD error "considered" in the position covariance they report.
+
+    Every position the filter is given (the station coordinates and the
+    continuous CUPT) is computed from the measured depth, whose error is
+    nearly the same for an hour (:attr:`mwd.aiding.AidingConfig.md_corr_time`)
+    but enters each update as independent noise: the filter's position
+    covariance shrinks with the count of updates, the error does not. A
+    Schmidt consider treatment (Schmidt 1966; Brown and Hwang 2012, §7.6)
+    keeps that error out of the state and adds its contribution to the
+    covariance, ``P_pos + S sigma_MD^2 S^T``. With the position held to the
+    MD-based positions at every epoch the sensitivity ``S`` is the unit tool
+    axis ``t`` (ENU, from the estimated attitude):
+
+    * ``floor=False``: ``P_pos + sigma_MD^2 t t^T``;
+    * ``floor=True``: the along-hole variance ``t^T P_pos t`` raised to
+      ``sigma_MD^2`` where it is smaller (``P_pos + max(0, sigma_MD^2 - t^T
+      P_pos t) t t^T``): the position along the hole is known no better than
+      the depth it comes from, and no worse than the filter already says
+      (needs ``est.cov``).
+
+    The estimate, the gain and therefore every error and RMS are unchanged.
+
+    Parameters
+    ----------
+    est : Estimates
+        A filter's output (``cov`` (n, 15, 15) needed with ``floor``).
+    md_sigma : float
+        Standard deviation of the MD error (m).
+    floor : bool
+        Raise the along-hole variance to the MD error's instead of adding it.
+
+    Returns
+    -------
+    Estimates
+        A copy with ``sigma`` (and ``cov``, when kept) of the position states changed.
+    """
+    from dataclasses import replace
+
+    t = attitude.C_from_quat(est.q)[:, :, 1]
+    add = md_sigma ** 2 * t[:, :, None] * t[:, None, :]
+    if floor:
+        if est.cov is None:
+            raise ValueError("consider_md_error: floor needs the full covariance (run_filter(full_cov=True))")
+        along = np.einsum("ni,nij,nj->n", t, est.cov[:, POS, POS], t)
+        add *= (np.maximum(md_sigma ** 2 - along, 0.0) / md_sigma ** 2)[:, None, None]
+    sigma = est.sigma.copy()
+    sigma[:, POS] = np.sqrt(sigma[:, POS] ** 2 + np.einsum("nii->ni", add))
+    cov = None
+    if est.cov is not None:
+        cov = est.cov.copy()
+        cov[:, POS, POS] += add
+    return replace(est, sigma=sigma, cov=cov)

@@ -59,7 +59,7 @@ import json
 import os
 import resource
 import time
-from dataclasses import replace
+from dataclasses import MISSING, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -84,9 +84,79 @@ MACHINE_COLUMNS = ("time_s", "peak_memory_mb")
 MANIFEST = "manifest.json"
 
 
+#: scenario fields that do not change its draws (left out of :func:`scenario_hash`)
+UNHASHED_FIELDS = ("name", "description", "source", "seed")
+
+
+def _field_default(f):
+    if f.default is not MISSING:
+        return f.default
+    if f.default_factory is not MISSING:
+        return f.default_factory()
+    return MISSING
+
+
+def _same(a, b) -> bool:
+    try:
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b))
+        return type(a) is type(b) and bool(a == b)
+    except (TypeError, ValueError):
+        return False
+
+
+def canonical(obj):
+    """A plain, JSON-ready form of a scenario (or any value in it) that leaves out fields at their defaults.
+
+    Dataclasses become ``{"type": class name, field: value}`` with only the
+    init fields whose value differs from the field's default, so that a
+    field added to a dataclass later, with a default that keeps the old
+    behaviour, leaves the form of every existing scenario unchanged. Floats
+    are written with ``repr`` (exact), arrays as dtype, shape and the
+    SHA-256 of their bytes, mappings with sorted keys.
+    """
+    if is_dataclass(obj) and not isinstance(obj, type):
+        out = {"type": type(obj).__name__}
+        for f in fields(obj):
+            if not f.init:
+                continue
+            v = getattr(obj, f.name)
+            d = _field_default(f)
+            if d is not MISSING and _same(v, d):
+                continue
+            out[f.name] = canonical(v)
+        return out
+    if isinstance(obj, (bool, type(None), str)):
+        return obj
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return repr(float(obj))
+    if isinstance(obj, np.ndarray):
+        a = np.ascontiguousarray(obj)
+        return {"array": str(a.dtype), "shape": list(a.shape), "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
+    if isinstance(obj, dict):
+        return {str(k): canonical(v) for k, v in sorted(obj.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(obj, (list, tuple)):
+        return [canonical(v) for v in obj]
+    if isinstance(obj, (pd.DataFrame, pd.Series)):
+        return {"pandas": hashlib.sha256(pd.util.hash_pandas_object(obj, index=True).to_numpy().tobytes()).hexdigest(),
+                "columns": [str(c) for c in getattr(obj, "columns", [])]}
+    return {"type": type(obj).__name__, "repr": repr(obj)}
+
+
 def scenario_hash(scn) -> str:
-    """SHA-256 of a parsed scenario (everything that defines its draws; its source path left out)."""
-    return hashlib.sha256(repr(replace(scn, source="")).encode()).hexdigest()
+    """SHA-256 of what defines a scenario's draws: :func:`canonical` of it, without :data:`UNHASHED_FIELDS`.
+
+    A field at its default value does not enter the hash, so options added
+    to the scenario format later (with defaults that keep the old runs)
+    leave the hash of every existing scenario, and its cached results,
+    valid; any value that changes the draws changes the hash.
+    """
+    form = canonical(scn)
+    for name in UNHASHED_FIELDS:
+        form.pop(name, None)
+    return hashlib.sha256(json.dumps(form, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
 def kept_epochs(t, meas, epochs):
@@ -494,6 +564,12 @@ def nis_summary(draws, scn) -> pd.DataFrame:
     return consistency.nis_verdict(sums, counts, _kind_rows(scn))
 
 
+def nis_word(mean, lo, hi) -> str:
+    """``"inside"`` the bounds, ``"overconfident"`` above them (innovations larger than the filter expects) or
+    ``"overcautious"`` below."""
+    return "inside" if lo <= mean <= hi else "overconfident" if mean > hi else "overcautious"
+
+
 def summary_text(draws, epochs, scn, filter_name) -> str:
     """The printed summary of a job: RMS mean and 5-95 %, NEES verdicts, NIS per kind, divergences."""
     n = len(draws)
@@ -516,10 +592,11 @@ def summary_text(draws, epochs, scn, filter_name) -> str:
         if not s.empty:
             s = s.copy()
             s["bounds"] = [f"{a:.3f}-{b:.3f}" for a, b in zip(s.lo, s.hi)]
-            s = s[["mean", "bounds", "inside", "updates"]]
+            s["verdict"] = [nis_word(m, a, b) for m, a, b in zip(s["mean"], s.lo, s.hi)]
+            s = s[["mean", "bounds", "verdict", "updates"]]
             s["mean"] = [f"{x:.3f}" for x in s["mean"]]
             lines += ["", "NIS of each update kind, averaged over all its updates:", s.to_string()]
-    lines += ["", f"covariance not positive definite in {len(bad)} of {n} draws"]
+    lines += ["", f"covariance not positive definite in {len(bad)} of {n} draws (positive definite in {n - len(bad)})"]
     lines += [f"  seed {int(r.seed)}: {r.divergence}" for r in bad.itertuples()]
     return "\n".join(lines) + "\n"
 

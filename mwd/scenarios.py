@@ -22,7 +22,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         velocity_form (vector|magnitude), heading_mode (epoch|station), heading_per_stop,
         heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
-    filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
+    filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
+        mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
+        (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
+        reported position covariance, mwd.filters.consider_md_error)
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the
@@ -56,7 +59,7 @@ _SECTIONS = {
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
-    "filter": ("q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
+    "filter": ("from_sensors", "consider_md_error", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -253,7 +256,12 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         align.fail(f"{alignment_s:g} s is shorter than one IMU sample at {sched.rate_hz:g} Hz")
 
     fn = sec["filter"]
-    fcfg = replace(filters.FilterConfig(), **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys()}))
+    fcfg = filters.FilterConfig()
+    if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
+        fcfg = filters.config_from_sensors(model, env, fcfg)
+    flags = ("from_sensors", "consider_md_error")
+    fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
+                   **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None)))
 
     dn = root["date"]
     date = dn.text(DEFAULTS["date"], what="a date YYYY-MM-DD")
@@ -369,7 +377,13 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     t0 = time.perf_counter()
     filt = (filters.UKF if filter_name == "ukf" else filters.EKF)(x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
-    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov)
+    consider = scn.filter.consider_md_error
+    est = filters.run_filter(filt, measured.imu, meas, scn.plan.surface, k0, progress=progress,
+                             full_cov=full_cov or consider == "floor")
+    if consider != "off":
+        est = filters.consider_md_error(est, scn.aiding.md_sigma, floor=consider == "floor")
+        if not full_cov:
+            est = replace(est, cov=None)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
     return Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings)

@@ -175,3 +175,18 @@ def test_command_refuses_another_scenarios_folder(tmp_path, capsys):
                           "--resume")
     assert status == 2 and err.count("\n") == 1
     assert "holds the results of another scenario" in err
+
+
+def test_the_nis_verdict_of_each_kind_says_which_way_it_fails(short_scenario, one_draw):
+    row, epochs = one_draw
+    rows = dict(row)
+    # NIS sums made to sit inside, above and below the bounds of their kind (chi-square, Bar-Shalom et al.
+    # 2001 eq. 5.4.2-7: 1,000 three-row updates average within 3 +- 0.34 at 95 %)
+    rows.update(nis_sum_velocity=3.0 * 1000, nis_count_velocity=1000, nis_sum_cupt=4.0 * 1000, nis_count_cupt=1000,
+                nis_sum_zupt=2.0 * 1000, nis_count_zupt=1000)
+    text = montecarlo.summary_text(pd.DataFrame([rows]), epochs, short_scenario, "ekf")
+    table = {ln.split()[0]: ln.split() for ln in text.splitlines() if ln.split() and ln.split()[0] in
+             ("velocity", "cupt", "zupt")}
+    assert table["velocity"][-2] == "inside" and table["cupt"][-2] == "overconfident"
+    assert table["zupt"][-2] == "overcautious"
+    assert montecarlo.nis_word(3.0, 2.7, 3.3) == "inside"
