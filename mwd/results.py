@@ -62,14 +62,15 @@ class Job:
         return f"{Path(self.scenario).stem}_{self.filter}"
 
 
-#: the jobs of ``make results``: the thesis' five cases with each filter, and the consistent variants
+#: the jobs of ``make results``: the thesis' five cases with each filter, and the consistent variants of Cases 1
+#: and 3 (the numbers of draws are what the cache holds; raise one and ``make results`` runs that job again)
 JOBS = {j.name: j for j in (
-    Job("case1", "ekf", 100, bit_seeds=(1, 2)), Job("case2", "ekf", 100), Job("case3", "ekf", 100),
-    Job("case4", "ekf", 100), Job("case5", "ekf", 100),
-    Job("case1", "ukf", 100, bit_seeds=(1,)), Job("case2", "ukf", 20), Job("case3", "ukf", 100),
-    Job("case4", "ukf", 20), Job("case5", "ukf", 20),
+    Job("case1", "ekf", 100, bit_seeds=(1, 2)), Job("case2", "ekf", 20), Job("case3", "ekf", 100),
+    Job("case4", "ekf", 20), Job("case5", "ekf", 20),
+    Job("case1", "ukf", 20, bit_seeds=(1,)), Job("case2", "ukf", 10), Job("case3", "ukf", 20),
+    Job("case4", "ukf", 10), Job("case5", "ukf", 10),
     Job("case1_consistent", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent", "ekf", 100),
-    Job("case1_consistent", "ukf", 20), Job("case3_consistent", "ukf", 20),
+    Job("case1_consistent", "ukf", 20), Job("case3_consistent", "ukf", 10),
 )}
 
 
@@ -299,8 +300,13 @@ def nis_table(cached: dict) -> pd.DataFrame:
 
 
 def rms_change(base: Cached, other: Cached) -> pd.Series:
-    """Relative change of each RMS column's mean over the draws, ``other`` against ``base`` (0.1 = 10 % worse)."""
-    return other.rms_summary().loc["mean"] / base.rms_summary().loc["mean"] - 1.0
+    """Relative change of each RMS column's mean, ``other`` against ``base`` (0.1 = 10 % worse), over the seeds
+    both jobs ran (the same sensor and aiding draws when the scenarios share them)."""
+    seeds = sorted(set(base.draws.seed) & set(other.draws.seed))
+    if not seeds:
+        raise ValueError(f"rms_change: {base.job.name} and {other.job.name} have no seed in common")
+    pick = lambda c: montecarlo.rms_summary(c.draws[c.draws.seed.isin(seeds)]).loc["mean"]  # noqa: E731
+    return pick(other) / pick(base) - 1.0
 
 
 def verdict_by_mode(c: Cached, t_s, drilling, groups=("position", "velocity", "attitude", "heading")):
