@@ -696,7 +696,7 @@ def consider_md_error(est: Estimates, md_sigma: float, floor: bool = False) -> E
 
     Every position the filter is given (the station coordinates and the
     continuous CUPT) is computed from the measured depth, whose error is
-    nearly the same for an hour (:attr:`mwd.aiding.AidingConfig.md_corr_time`)
+    nearly the same for an hour (``md_corr_time`` of :class:`mwd.aiding.AidingConfig`)
     but enters each update as independent noise: the filter's position
     covariance shrinks with the count of updates, the error does not. A
     Schmidt consider treatment (Schmidt 1966; Brown and Hwang 2012, §7.6)

@@ -313,7 +313,7 @@ def verdict_by_mode(c: Cached, t_s, drilling, groups=("position", "velocity", "a
     """Share of kept epochs inside the 95 % bounds (%), per group, while drilling and at rest.
 
     ``t_s`` (s) and ``drilling`` (bool) give the mode at the filter epochs (e.g.
-    :attr:`mwd.aiding.Measurements.t` and ``mode == DRILLING``); each kept epoch takes the mode of
+    ``Measurements.t`` and ``mode == DRILLING`` of :class:`mwd.aiding.Measurements`); each kept epoch takes the mode of
     the filter epoch it is. Returns a DataFrame, index ``drilling`` and ``at rest``, one column per group
     plus ``epochs``.
     """
