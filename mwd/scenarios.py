@@ -22,7 +22,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         velocity_form (vector|magnitude), heading_mode (epoch|station), heading_per_stop,
         heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
-    filter: q_vel, q_att, q_bg, q_ba, q_pos, alpha
+    filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
+        mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
+        (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
+        reported position covariance, mwd.filters.consider_md_error)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -63,7 +66,7 @@ _SECTIONS = {
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
-    "filter": ("q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
+    "filter": ("from_sensors", "consider_md_error", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
@@ -270,7 +273,12 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         align.fail(f"{alignment_s:g} s is shorter than one IMU sample at {sched.rate_hz:g} Hz")
 
     fn = sec["filter"]
-    fcfg = replace(filters.FilterConfig(), **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys()}))
+    fcfg = filters.FilterConfig()
+    if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
+        fcfg = filters.config_from_sensors(model, env, fcfg)
+    flags = ("from_sensors", "consider_md_error")
+    fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
+                   **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None)))
 
     dn = root["date"]
     date = dn.text(DEFAULTS["date"], what="a date YYYY-MM-DD")
@@ -426,8 +434,13 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     det = scn.shock_detection
     if det.active:
         filter_imu, recovery, spans = shock_recovery(scn, measured, meas, k0)
-    est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress, full_cov=full_cov,
-                             smooth=smooth, **recovery)
+    consider = scn.filter.consider_md_error
+    est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress,
+                             full_cov=full_cov or consider == "floor", smooth=smooth, **recovery)
+    if consider != "off":
+        est = filters.consider_md_error(est, scn.aiding.md_sigma, floor=consider == "floor")
+        if not (full_cov or smooth):
+            est = replace(est, cov=None)
     timings["filter"] = time.perf_counter() - t0
     err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
     log = shock_log(spans, measured, est) if det.active else None
