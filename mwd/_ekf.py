@@ -24,29 +24,10 @@ from numba import njit
 from ._kernels.attitude import dcm
 from ._kernels.earth import gravity, nav_rates, radii
 from ._kernels.filters import boxplus_kernel
+from ._kernels.filters import cholesky as _cholesky
 from ._kernels.strapdown import _propagate_state
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, compiled_noise
-
-
-@njit(cache=True)
-def _cholesky(A, L):
-    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite."""
-    n = A.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if not (s > 0.0):
-                    return False
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-        for j in range(i + 1, n):
-            L[i, j] = 0.0
-    return True
 
 
 @njit(cache=True)

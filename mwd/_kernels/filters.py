@@ -121,3 +121,23 @@ def tool_angles_batch(q):
     for i in range(m):
         inc[i], azi[i], tf[i] = tool_angles(q[i], C)
     return inc, azi, tf
+
+
+@njit(cache=True)
+def cholesky(A, L):
+    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite (or holds NaN)."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not (s > 0.0):
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+        for j in range(i + 1, n):
+            L[i, j] = 0.0
+    return True

@@ -26,33 +26,13 @@ from numba import njit
 from ..updates import compiled_model, compiled_noise
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity, nav_rates, radii
-from .filters import boxminus_kernel, boxplus_kernel
+from .filters import boxminus_kernel, boxplus_kernel, cholesky
 from .strapdown import _propagate_state
 from .units import wrap_pi as _wrap
 
 PREINTEGRATED = 0
 LINEAR = 1
 N = 15
-
-
-@njit(cache=True)
-def cholesky(A, L):
-    """Lower Cholesky factor of ``A`` into ``L``; False if ``A`` is not positive definite (or holds NaN)."""
-    n = A.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if not (s > 0.0):
-                    return False
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-        for j in range(i + 1, n):
-            L[i, j] = 0.0
-    return True
 
 
 @njit(cache=True)
