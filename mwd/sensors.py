@@ -55,7 +55,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from ._kernels.sensors import triad_compose, vibration_velocity_kernel
+from ._kernels.sensors import triad_compose
 from .allan import GM_ADEV_PEAK
 from .config import Node, read_yaml
 from .imu import IMUData
@@ -578,9 +578,14 @@ def vibration_velocity(ref: Reference, f_vib, dt, sos=None, chunk=200_000):
         ``v_k = sum_{j<k} C_bn(j + 1) f_vib_j dt`` (m/s), zero at the first sample
         (then band-filtered where ``sos`` is given).
     """
-    f_vib = np.ascontiguousarray(f_vib, dtype=float)
-    # per block of chunk samples: dv = einsum("nij,nj->ni", C_bn, f_vib) * dt, out = total + cumsum(dv), compiled
-    out = vibration_velocity_kernel(np.ascontiguousarray(ref.q_bn, dtype=float), f_vib, float(dt), int(chunk))
+    f_vib = np.asarray(f_vib, dtype=float)
+    out = np.zeros((f_vib.shape[0] + 1, 3))
+    total = np.zeros(3)
+    for a in range(0, f_vib.shape[0], chunk):
+        b = min(a + chunk, f_vib.shape[0])
+        dv = np.einsum("nij,nj->ni", ref.C_bn(slice(a + 1, b + 1)), f_vib[a:b]) * dt
+        out[a + 1:b + 1] = total + np.cumsum(dv, axis=0)
+        total = out[b]
     if sos is not None:
         out = signal.sosfiltfilt(sos, out, axis=0)
     return out

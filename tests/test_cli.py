@@ -252,7 +252,9 @@ def main(capsys, *args):
 
     code = cli.main([str(a) for a in args])
     o = capsys.readouterr()
-    return code, o.out, o.err
+    # the one-time note that the kernels are being compiled (a cold numba cache) is not an error
+    err = "".join(line for line in o.err.splitlines(True) if "compiling the numerical kernels once" not in line)
+    return code, o.out, err
 
 
 @pytest.mark.parametrize("command, content", [

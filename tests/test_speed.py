@@ -1,7 +1,5 @@
 """The faster paths of a run against the code they replace: the same numbers, bit for bit where promised.
 
-* the compiled vibration velocity (:func:`mwd._kernels.sensors.vibration_velocity_kernel`) against the NumPy
-  sum it replaced (``einsum`` of the DCMs with the force, then a cumulative sum per block);
 * the in-place sensor-error arithmetic of :func:`mwd.sensors.corrupt` against the same draws composed with
   fresh arrays (the quantization written as ``np.diff(np.round(np.cumsum(x) / q) * q, prepend=0)``);
 * :func:`mwd.files.csv_text` against ``pandas.DataFrame.to_csv``, byte for byte;
@@ -18,49 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mwd import attitude, files
-from mwd._kernels import sensors as ksens
-
-
-def _vibration_velocity_numpy(q_bn, f_vib, dt, chunk):
-    """The NumPy code that :func:`mwd.sensors.vibration_velocity` ran before it was compiled."""
-    out = np.zeros((f_vib.shape[0] + 1, 3))
-    total = np.zeros(3)
-    for a in range(0, f_vib.shape[0], chunk):
-        b = min(a + chunk, f_vib.shape[0])
-        dv = np.einsum("nij,nj->ni", attitude.C_from_quat(q_bn[a + 1:b + 1]), f_vib[a:b]) * dt
-        out[a + 1:b + 1] = total + np.cumsum(dv, axis=0)
-        total = out[b]
-    return out
-
-
-@pytest.mark.parametrize("chunk", [1, 7, 1000, 5000])
-def test_vibration_velocity_kernel_is_the_numpy_sum(chunk):
-    rng = np.random.default_rng(11)
-    n = 3001
-    q = rng.normal(size=(n + 1, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    f = rng.normal(0.0, 2.0, (n, 3)) * np.exp(rng.normal(0.0, 3.0, (n, 3)))
-    f[5] = [-0.0, 0.0, -0.0]
-    expected = _vibration_velocity_numpy(q, f, 0.01, chunk)
-    got = ksens.vibration_velocity_kernel(q, f, 0.01, chunk)
-    # same terms in the same order: equal to rounding everywhere (and bit for bit with numpy's einsum
-    # summing a length-3 axis as (j=0 + j=2) + j=1, as it does on x86-64)
-    np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13 * np.abs(expected).max())
-    assert got[0].tolist() == [0.0, 0.0, 0.0]
-
-
-def test_vibration_velocity_integrates_a_constant_force():
-    """A constant 1 m/s^2 along body x of a tool held level, pointing north: v_n grows by dt per sample along
-    north, whatever the block size."""
-    n = 2500
-    q = np.tile(attitude.quat_from_C(attitude.C_bn_from_inc_azi_tf(np.pi / 2, 0.0, 0.0)), (n + 1, 1))
-    C = attitude.C_from_quat(q[0])
-    f = np.tile([1.0, 0.0, 0.0], (n, 1))
-    for chunk in (1, 100, 10_000):
-        v = ksens.vibration_velocity_kernel(q, f, 0.01, chunk)
-        np.testing.assert_allclose(v[-1], C[:, 0] * n * 0.01, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(v[1], C[:, 0] * 0.01, rtol=1e-15, atol=1e-15)
+from mwd import files
 
 
 def test_quantization_in_place_is_the_diff_of_the_rounded_sum():
