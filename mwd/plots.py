@@ -1355,7 +1355,7 @@ def smoother_figure(errors, errors_smoothed, sigma, sigma_smoothed, window, outa
 
     ``errors``, ``errors_smoothed``: :func:`mwd.metrics.navigation_errors` of the
     forward and the smoothed estimates; ``sigma``, ``sigma_smoothed`` (n, 15) their
-    standard deviations (:attr:`mwd.filters.Estimates.sigma`, East, North, Up first);
+    standard deviations (``mwd.filters.Estimates.sigma``, East, North, Up first);
     ``window`` (t0, t1) s; ``outages`` shaded. One panel each for North, East and
     height; the bands are +-1 sigma about zero. ``linthresh`` (m): a symmetric-logarithmic
     error axis, linear within +-``linthresh``, for errors of centimetres and metres in one panel.
