@@ -21,10 +21,9 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels.attitude import dcm
-from ._kernels.earth import gravity, nav_rates, radii
 from ._kernels.filters import boxplus_kernel
 from ._kernels.filters import cholesky as _cholesky
+from ._kernels.filters import error_transition
 from ._kernels.strapdown import _propagate_state
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, compiled_noise
@@ -61,8 +60,6 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     I15 = np.eye(N)
     pdth = np.zeros((1, 3))
     pdv = np.zeros((1, 3))
-    wie = np.empty(3)
-    wen = np.empty(3)
     C = np.empty((3, 3))
     tmp = np.empty(3)
     F = np.zeros((N, N))
@@ -93,46 +90,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         T = dt * (k - k_prev)
         q_start = q[0].copy()
         _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
-        qm = np.empty(4)
-        if mid:
-            sgn = 1.0 if (q_start[0] * q[0, 0] + q_start[1] * q[0, 1] + q_start[2] * q[0, 2]
-                          + q_start[3] * q[0, 3]) >= 0.0 else -1.0
-            for a in range(4):
-                qm[a] = q_start[a] + sgn * q[0, a]
-            nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
-            for a in range(4):
-                qm[a] /= nq
-        else:
-            qm[:] = q_start
-        dcm(qm, C)
-        lat, h = pos[0, 0], pos[0, 2]
-        RM, RN = radii(lat)
-        nav_rates(lat, h, v[0, 0], v[0, 1], wie, wen)
-        g = gravity(lat, h)
-        F[:] = 0.0
-        for a in range(3):
-            F[a, 3 + a] = 1.0
-        w2 = 2.0 * wie + wen
-        F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
-        F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
-        w1 = wie + wen
-        F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
-        F[6, 4] = 1.0 / (RM + h)
-        F[7, 3] = -1.0 / (RN + h)
-        F[8, 3] = -math.tan(lat) / (RN + h)
-        for a in range(3):
-            for b in range(3):
-                F[6 + a, 9 + b] = -C[a, b]
-                F[3 + a, 12 + b] = -C[a, b]
-        fb = np.zeros(3)
-        for kk in range(k_prev, k):
-            for a in range(3):
-                fb[a] += dv[kk, a]
-        for a in range(3):
-            fb[a] = fb[a] / T - ba[0, a]
-        fn = C @ fb
-        F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
-        Phi = I15 + F * T + 0.5 * (F @ F) * T * T
+        Phi = error_transition(q_start, q[0], mid, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
         P[:, :] = Phi @ P @ Phi.T
         for a in range(N):
             P[a, a] += qdiag[a] * T

@@ -83,7 +83,7 @@ from . import paths
 from .attitude import borehole_frame_nev
 from .magnetics import MagneticField, sensor_readings, survey_from_readings
 from .survey import direction_nev, dogleg, inc_azi_from_direction, ratio_factor
-from .units import DEG, wrap_2pi, wrap_pi
+from .units import DEG, G0, wrap_2pi, wrap_pi
 
 #: the reference files of the two models, under data/reference
 MODEL_FILES = {"ISCWSA MWD Rev5.11": "iscwsa_mwd_rev5_11.csv", "MWD+IFR1+SAG+MS": "iscwsa_mwd_ifr1_sag_ms.csv"}
@@ -137,6 +137,21 @@ class ErrorTerm:
     magnitude: float
     unit: str
     propagation: str
+
+    def magnitude_text(self) -> str:
+        """The 1-sigma magnitude in the units a reader knows (degrees, mg, ppm, nT, m)."""
+        u, v = self.unit, self.magnitude
+        if u == "rad":
+            return f"{v / DEG:.3g}°"
+        if u == "rad.nT":
+            return f"{v / DEG:.4g}° nT"
+        if u == "m/s2":
+            return f"{v / G0 * 1e3:.3g} mg"
+        if u == "-":
+            return f"{v * 1e6:.4g} ppm" if v < 0.01 else f"{v:g}"
+        if u == "1/m":
+            return f"{v:.2g} /m"
+        return f"{v:g} {u}"
 
     @property
     def source(self) -> str:

@@ -44,3 +44,17 @@ def wrap_pi(a):
 def wrap_2pi(a):
     """Wrap angle(s) in radians to [0, 2 pi) (bearings, toolfaces)."""
     return a % TWO_PI
+
+
+def length_text(x_m) -> str:
+    """A length for prose: metres below 1 km (one decimal below 10 m), else km (one decimal below 10 km)."""
+    if x_m < 1e3:
+        return f"{x_m:.1f} m" if x_m < 10 else f"{x_m:.0f} m"
+    x = x_m / 1e3
+    return f"{x:.1f} km" if x < 10 else f"{x:.0f} km"
+
+
+def power_of_ten_text(x) -> str:
+    """10 to the exponent of positive ``x`` rounded up, as text with superscripts: 3e-9 -> "10⁻⁸"."""
+    e = str(int(math.ceil(math.log10(x))))
+    return "10" + e.translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))

@@ -247,3 +247,12 @@ def test_simulate_mwd_stations_writes_survey_csv_that_python_m_mwd_survey_reads(
     plan, md, inc, azi, f = wells["thesis"]
     ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE)
     assert frame.sigma_lateral_m.iloc[-1] == pytest.approx(np.sqrt(ref["cov_hla"][-1, 1, 1]), rel=0.2)
+
+
+def test_term_magnitudes_in_the_units_a_reader_knows():
+    from mwd.units import DEG
+
+    t = iscwsa.ErrorTerm("DEC-U", "AZ", 0.36 * DEG, "rad", iscwsa.PROPAGATIONS[0])
+    assert t.magnitude_text() == "0.36°"
+    assert iscwsa.ErrorTerm("ABZ", "ABZ", 0.004, "m/s2", iscwsa.PROPAGATIONS[0]).magnitude_text() == "0.408 mg"
+    assert iscwsa.ErrorTerm("ASZ", "ASZ", 0.0005, "-", iscwsa.PROPAGATIONS[0]).magnitude_text() == "500 ppm"

@@ -24,3 +24,10 @@ def test_check_length_units():
     assert units.check_length_units("ft") == "ft"
     with pytest.raises(ValueError, match="units: unknown length unit 'km'"):
         units.check_length_units("km")
+
+
+def test_length_and_power_of_ten_text():
+    from mwd.units import length_text, power_of_ten_text
+
+    assert [length_text(x) for x in (6.83, 13.4, 1340.0, 537_000.0)] == ["6.8 m", "13 m", "1.3 km", "537 km"]
+    assert power_of_ten_text(3e-9) == "10⁻⁸" and power_of_ten_text(2.7e-12) == "10⁻¹¹"

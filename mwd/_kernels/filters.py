@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from .attitude import dcm, q_rotvec, qmul
-from .earth import local_nev, radii
+from .earth import gravity, local_nev, nav_rates, radii
 from .units import wrap_2pi
 
 
@@ -141,3 +141,64 @@ def cholesky(A, L):
         for j in range(i + 1, n):
             L[i, j] = 0.0
     return True
+
+
+@njit(cache=True)
+def slow_couplings(lat, h, ve, vn, F):
+    """The EKF's error dynamics without the attitude-dependent blocks, into ``F`` (15, 15):
+    position from velocity, Coriolis, the vertical gravity gradient, Earth and transport rate
+    acting on the attitude error and the transport rate's dependence on velocity."""
+    RM, RN = radii(lat)
+    wie = np.empty(3)
+    wen = np.empty(3)
+    nav_rates(lat, h, ve, vn, wie, wen)
+    g = gravity(lat, h)
+    F[:] = 0.0
+    for a in range(3):
+        F[a, 3 + a] = 1.0
+    w2 = 2.0 * wie + wen
+    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
+    F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
+    w1 = wie + wen
+    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
+    F[6, 4] = 1.0 / (RM + h)
+    F[7, 3] = -1.0 / (RN + h)
+    F[8, 3] = -math.tan(lat) / (RN + h)
+
+
+@njit(cache=True)
+def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
+    """The EKF's one-cycle error-state transition ``Phi = I + F T + (F T)^2 / 2`` (15, 15).
+
+    ``F`` (15, 15) and ``C`` (3, 3) are filled: ``C`` the body-to-nav DCM of the cycle's attitude (``mid``:
+    half-way between the unit quaternions ``q_start`` and ``q_end``, else ``q_start``), ``F`` the error
+    dynamics (:func:`slow_couplings` at ``pos`` (lat, lon, h) and ``v`` (ENU), the biases through ``C``, and the
+    specific-force coupling from the mean of the increments ``dv[k_prev:k]`` over ``T`` s less the
+    accelerometer bias ``ba``).
+    """
+    qm = np.empty(4)
+    if mid:
+        sgn = 1.0 if (q_start[0] * q_end[0] + q_start[1] * q_end[1] + q_start[2] * q_end[2]
+                      + q_start[3] * q_end[3]) >= 0.0 else -1.0
+        for a in range(4):
+            qm[a] = q_start[a] + sgn * q_end[a]
+        nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
+        for a in range(4):
+            qm[a] /= nq
+    else:
+        qm[:] = q_start
+    dcm(qm, C)
+    slow_couplings(pos[0], pos[2], v[0], v[1], F)
+    for a in range(3):
+        for b in range(3):
+            F[6 + a, 9 + b] = -C[a, b]
+            F[3 + a, 12 + b] = -C[a, b]
+    fb = np.zeros(3)
+    for kk in range(k_prev, k):
+        for a in range(3):
+            fb[a] += dv[kk, a]
+    for a in range(3):
+        fb[a] = fb[a] / T - ba[a]
+    fn = C @ fb
+    F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
+    return np.eye(15) + F * T + 0.5 * (F @ F) * T * T

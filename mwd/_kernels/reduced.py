@@ -25,8 +25,8 @@ from numba import njit
 
 from ..updates import compiled_model, compiled_noise
 from .attitude import dcm, q_rotvec, qmul
-from .earth import gravity, nav_rates, radii
-from .filters import boxminus_kernel, boxplus_kernel, cholesky
+from .earth import gravity
+from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, slow_couplings
 from .strapdown import _propagate_state
 from .units import wrap_pi as _wrap
 
@@ -98,29 +98,6 @@ def unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, L):
     Pn = P - K @ Pzz @ K.T
     Pn = 0.5 * (Pn + Pn.T)
     return True, K @ nu, Pn, nu, Pzz
-
-
-@njit(cache=True)
-def slow_couplings(lat, h, ve, vn, F):
-    """The EKF's error dynamics without the attitude-dependent blocks, into ``F`` (15, 15):
-    position from velocity, Coriolis, the vertical gravity gradient, Earth and transport rate
-    acting on the attitude error and the transport rate's dependence on velocity."""
-    RM, RN = radii(lat)
-    wie = np.empty(3)
-    wen = np.empty(3)
-    nav_rates(lat, h, ve, vn, wie, wen)
-    g = gravity(lat, h)
-    F[:] = 0.0
-    for a in range(3):
-        F[a, 3 + a] = 1.0
-    w2 = 2.0 * wie + wen
-    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
-    F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
-    w1 = wie + wen
-    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
-    F[6, 4] = 1.0 / (RM + h)
-    F[7, 3] = -1.0 / (RN + h)
-    F[8, 3] = -math.tan(lat) / (RN + h)
 
 
 @njit(cache=True)
@@ -266,12 +243,12 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
     """
     n_ep = ep_k.shape[0]
     ns = 2 * N + 1
-    I15 = np.eye(N)
     pdth = np.zeros((1, 3))
     pdv = np.zeros((1, 3))
     C = np.empty((3, 3))
     tmp = np.empty(3)
     Fs = np.zeros((N, N))
+    F = np.zeros((N, N))
     n_kinds = rows.shape[0]
     n_z = 0
     for u in range(n_kinds):
@@ -316,30 +293,7 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
             q[:], v[:], pos[:], bg[:], ba[:] = qm, vm, pm, bgm, bam
         else:
             # the EKF's transition matrix (mwd._ekf.ekf_run), at the propagated position and velocity
-            slow_couplings(pos[0, 0], pos[0, 2], v[0, 0], v[0, 1], Fs)
-            qm = np.empty(4)
-            sgn = 1.0 if (q_start[0] * q[0, 0] + q_start[1] * q[0, 1] + q_start[2] * q[0, 2]
-                          + q_start[3] * q[0, 3]) >= 0.0 else -1.0
-            for a in range(4):
-                qm[a] = q_start[a] + sgn * q[0, a]
-            nq = math.sqrt(qm[0] ** 2 + qm[1] ** 2 + qm[2] ** 2 + qm[3] ** 2)
-            for a in range(4):
-                qm[a] /= nq
-            dcm(qm, C)
-            F = Fs.copy()
-            for a in range(3):
-                for b in range(3):
-                    F[6 + a, 9 + b] = -C[a, b]
-                    F[3 + a, 12 + b] = -C[a, b]
-            fb = np.zeros(3)
-            for kk in range(k_prev, k):
-                for a in range(3):
-                    fb[a] += dv[kk, a]
-            for a in range(3):
-                fb[a] = fb[a] / T - ba[0, a]
-            fn = C @ fb
-            F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
-            Phi = I15 + F * T + 0.5 * (F @ F) * T * T
+            Phi = error_transition(q_start, q[0], True, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
             P[:, :] = Phi @ P @ Phi.T
         for a in range(N):
             P[a, a] += qdiag[a] * T
