@@ -26,7 +26,7 @@ from ._kernels.filters import cholesky as _cholesky
 from ._kernels.filters import error_transition
 from ._kernels.strapdown import _propagate_state
 from ._kernels.units import wrap_pi as _wrap
-from .updates import compiled_model, compiled_noise
+from .updates import compiled_model, stack_epoch
 
 
 @njit(cache=True)
@@ -108,19 +108,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             pred_P[j] = P
             pred_phi[j] = Phi
         # ---- the epoch's updates, stacked in the order of the kinds
-        nu_ = 0
-        m = 0
-        for u in range(n_kinds):
-            if avail[j, u]:
-                nr = rows[u]
-                compiled_noise(u, q[0], tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
-                for a in range(nr):
-                    z[m + a] = tab_z[j, u, a]
-                    ang[m + a] = angles[u, a]
-                kinds[nu_], nrow[nu_] = u, nr
-                counts[u] += 1
-                nu_ += 1
-                m += nr
+        nu_, m = stack_epoch(j, q[0], avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C)
         if nu_ > 0:
             qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], jac_deltas)
             for i in range(2 * N + 1):

@@ -318,6 +318,23 @@ class MultiStation:
     residual_rms: float
 
 
+
+def _gauss_newton(residuals, x, steps, iterations, tol):
+    """Least squares by Gauss-Newton with central-difference Jacobians (``steps`` per parameter); stops when
+    every step is below ``tol`` times its difference step. Returns the solution and the last Jacobian."""
+    for _ in range(iterations):
+        r = residuals(x)
+        J = np.empty((r.size, x.size))
+        for k in range(x.size):
+            e = np.zeros(x.size)
+            e[k] = steps[k]
+            J[:, k] = (residuals(x + e) - residuals(x - e)) / (2 * steps[k])
+        dx = np.linalg.lstsq(J, -r, rcond=None)[0]
+        x = x + dx
+        if np.all(np.abs(dx) < tol * steps):
+            break
+    return x, J
+
 def multi_station(f_b, B_b, reference: MagneticField, bias_prior=1000.0, scale_prior=0.01, sigma=50.0,
                   scale=True, iterations=8):
     r"""Multi-station analysis: magnetometer biases and scale factors from many stations, by least squares.
@@ -372,17 +389,7 @@ def multi_station(f_b, B_b, reference: MagneticField, bias_prior=1000.0, scale_p
         return np.r_[(np.linalg.norm(Bc, axis=1) - Bt) / sigma, (np.sum(d * Bc, axis=1) - Bv) / sigma, p / prior]
 
     steps = np.r_[np.full(3, 1.0), np.full(3, 1e-5)][:npar]
-    for _ in range(iterations):
-        r = residuals(p)
-        J = np.empty((r.size, npar))
-        for k in range(npar):
-            e = np.zeros(npar)
-            e[k] = steps[k]
-            J[:, k] = (residuals(p + e) - residuals(p - e)) / (2 * steps[k])
-        dp = np.linalg.lstsq(J, -r, rcond=None)[0]
-        p = p + dp
-        if np.all(np.abs(dp) < 1e-6 * steps):
-            break
+    p, J = _gauss_newton(residuals, p, steps, iterations, 1e-6)
     JtJ = J.T @ J
     cov = np.linalg.pinv(JtJ)
     b = p[:3]
@@ -536,18 +543,7 @@ def ins_estimate(f_b, B_b, heading_ins, t, declination, walk, noise=0.1 * DEG, b
                       (np.sum(d * Bc, axis=1) - reference.total * math.sin(reference.dip)) / sigma]
         return np.concatenate(parts)
 
-    x = np.zeros(nx)
-    for _ in range(iterations):
-        r = residuals(x)
-        J = np.empty((r.size, nx))
-        for k in range(nx):
-            e = np.zeros(nx)
-            e[k] = steps[k]
-            J[:, k] = (residuals(x + e) - residuals(x - e)) / (2 * steps[k])
-        dx = np.linalg.lstsq(J, -r, rcond=None)[0]
-        x = x + dx
-        if np.all(np.abs(dx) < 1e-4 * steps):
-            break
+    x, J = _gauss_newton(residuals, np.zeros(nx), steps, iterations, 1e-4)
     cov = np.linalg.pinv(J.T @ J)
     Bc = corrected(x)
     _, azi, _ = survey_from_readings(f, Bc)

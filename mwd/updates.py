@@ -489,6 +489,28 @@ def compiled_noise(code, q, r_tab, aux, nr, Rd, m, C):
 
 
 @njit(cache=True)
+def stack_epoch(j, q, avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C):
+    """Stack the updates available at epoch ``j`` of an :class:`EpochTable`, in the order of the kinds, for the
+    compiled filter loops: their measurements into ``z``, noise variances (at attitude ``q``) into ``Rd`` and
+    angle flags into ``ang``; the kind codes and rows of each into ``kinds`` and ``nrow``; ``counts`` (K,)
+    counts them. Returns ``(updates, rows)`` stacked."""
+    nu_ = 0
+    m = 0
+    for u in range(rows.shape[0]):
+        if avail[j, u]:
+            nr = rows[u]
+            compiled_noise(u, q, tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
+            for a in range(nr):
+                z[m + a] = tab_z[j, u, a]
+                ang[m + a] = angles[u, a]
+            kinds[nu_], nrow[nu_] = u, nr
+            counts[u] += 1
+            nu_ += 1
+            m += nr
+    return nu_, m
+
+
+@njit(cache=True)
 def compiled_model_batch(code, q, v, pos, aux, r0, Cen, nr):
     """:func:`compiled_model` of states ``q`` (m, 4), ``v`` (m, 3), ``pos`` (m, 3): (m, nr)."""
     m = q.shape[0]

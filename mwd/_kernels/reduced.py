@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..updates import compiled_model, compiled_noise
+from ..updates import compiled_model, stack_epoch
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity
 from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, slow_couplings
@@ -300,19 +300,7 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
         P[:, :] = 0.5 * (P + P.T)
         k_prev = k
         # ---- the epoch's updates, stacked in the order of the kinds
-        nu_ = 0
-        m = 0
-        for u in range(n_kinds):
-            if avail[j, u]:
-                nr = rows[u]
-                compiled_noise(u, q[0], tab_r[j, u], tab_aux[j, u], nr, Rd, m, C)
-                for a in range(nr):
-                    z[m + a] = tab_z[j, u, a]
-                    ang[m + a] = angles[u, a]
-                kinds[nu_], nrow[nu_] = u, nr
-                counts[u] += 1
-                nu_ += 1
-                m += nr
+        nu_, m = stack_epoch(j, q[0], avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C)
         if nu_ > 0:
             if not sigma_deviations(P, scale, L, D):
                 return j, 1
