@@ -29,15 +29,22 @@ the jobs and writes the files (:func:`write`).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import __version__, consistency, montecarlo, scenarios
+from . import __version__, consistency, diagnostics, montecarlo, scenarios
+
+try:  # the lock of shared_summary (POSIX); without it two chapters may each make the same run
+    import fcntl
+except ImportError:  # pragma: no cover
+    fcntl = None
 from .paths import DATA_DIR
 from .updates import KIND_NAMES
 
@@ -329,3 +336,66 @@ def verdict_by_mode(c: Cached, t_s, drilling, groups=("position", "velocity", "a
         row["epochs"] = int(m.sum())
         out[name] = row
     return pd.DataFrame(out).T.astype({"epochs": int})
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Runs shared by the chapters of one build
+
+#: the environment variable naming the folder where one build's chapters share their single runs
+RUN_STORE_ENV = "MWD_RUN_STORE"
+
+
+def shared_summary(scn, filter_name: str, seed: int, filter_options: dict | None = None, store=None):
+    """The :class:`mwd.diagnostics.RunSummary` of a run, computed once per book build.
+
+    Several chapters show the same single run (for example the UKF on
+    Case 1 with the scenario's seed). With a store folder (``store``, or the
+    folder named by the environment variable :data:`RUN_STORE_ENV`, which
+    ``tools/execute_notebooks.py`` sets to a folder it empties at the start of
+    every build) the first chapter to ask runs it and keeps the summary there;
+    a chapter asking later, or while it runs, waits for it and reads it. A
+    file lock per run makes the wait; the summary is written to a temporary
+    file and renamed, so a half-written one is never read. Without a store
+    the run is simply made. The key is the scenario's hash
+    (:func:`mwd.montecarlo.scenario_hash`), the filter, the seed and the
+    options, so a run differing in any of them is its own.
+
+    Parameters
+    ----------
+    scn : mwd.scenarios.Scenario
+        The scenario.
+    filter_name : str
+        A filter of :func:`mwd.scenarios.check_filter`.
+    seed : int
+        The run's seed.
+    filter_options : dict, optional
+        Passed to :func:`mwd.scenarios.run`.
+    store : str or pathlib.Path, optional
+        The store folder (default: the environment variable, else none).
+    """
+    scenarios.check_filter(filter_name)
+    store = store if store is not None else os.environ.get(RUN_STORE_ENV) or None
+
+    def make():
+        return diagnostics.summarize(scenarios.run(scn, filter_name, seed=seed, filter_options=filter_options))
+
+    if store is None:
+        return make()
+    folder = Path(store)
+    folder.mkdir(parents=True, exist_ok=True)
+    form = json.dumps([montecarlo.scenario_hash(scn), filter_name, int(seed), filter_options or {}],
+                      sort_keys=True, default=repr)
+    key = hashlib.sha256(form.encode()).hexdigest()[:24]
+    path = folder / f"{key}.pickle"
+    with open(folder / f"{key}.lock", "w") as lock:
+        if fcntl is not None:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.exists():
+            with open(path, "rb") as f:
+                return pickle.load(f)
+        summary = make()
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(summary, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+        return summary

@@ -361,10 +361,16 @@ class ErrorFree:
     mag_ideal: np.ndarray
 
 
+def reference(scn: Scenario, well_m=None) -> kinematics.Reference:
+    """The reference trajectory of a scenario: its plan's survey drilled by its schedule (no seed changes it)."""
+    well_m = scn.plan.survey_m() if well_m is None else well_m
+    return kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
+
+
 def error_free(scn: Scenario) -> ErrorFree:
     """The reference trajectory, error-free IMU and magnetometer of a scenario (shared by all its seeds)."""
     well_m = scn.plan.survey_m()
-    ref = kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
+    ref = reference(scn, well_m)
     return ErrorFree(well_m, ref, imu.ideal_imu(ref), imu.ideal_magnetometer(ref, scn.date))
 
 
@@ -512,8 +518,7 @@ def stand_drift(scn: Scenario, terms=None, stands=range(8, 16), seeds=range(3)):
     bad = [t for t in terms if t not in sensors.TERMS]
     if bad:
         raise ValueError(f"terms: unknown error term {bad[0]!r}")
-    well_m = scn.plan.survey_m()
-    ref = kinematics.reference_trajectory(well_m, scn.schedule, scn.plan.surface)
+    ref = reference(scn)
     ideal = imu.ideal_imu(ref)
     st = ref.stations
     stands = [int(j) for j in stands]

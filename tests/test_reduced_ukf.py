@@ -166,15 +166,25 @@ def test_cached_table_is_the_mean_of_its_draws():
 
 
 def test_cached_draw_is_reproduced_bit_for_bit():
-    # the cheapest case (0.2 m/s): rerun its first draw with each cached filter
-    from mwd import montecarlo
+    # the cheapest case (0.2 m/s): rerun its first draw with the reduced UKF; the full UKF's draws are those
+    # of the Monte Carlo cache (mwd.results, whose own test reruns a full-UKF draw), row for row
+    from mwd import montecarlo, results
 
     draws, _ = reduced.read_csv(which="draws")
     case = "case3" if "case3" in set(draws.case) else draws.case.iloc[0]
     scn = scenarios.load_scenario(case)
-    shared = scenarios.error_free(scn)
-    for f in draws["filter"].unique():
-        cached = draws[(draws.case == case) & (draws["filter"] == f)].sort_values("seed").iloc[0]
-        row, _ = montecarlo.draw(scn, f, int(cached.seed), shared)
-        for c in metrics.RMS_COLUMNS:
-            assert row[c] == cached[c], (f, c, row[c], cached[c])
+    cached = draws[(draws.case == case) & (draws["filter"] == "ukf-reduced")].sort_values("seed").iloc[0]
+    row, _ = montecarlo.draw(scn, "ukf-reduced", int(cached.seed), scenarios.error_free(scn))
+    for c in metrics.RMS_COLUMNS:
+        assert row[c] == cached[c], ("ukf-reduced", c, row[c], cached[c])
+    compared = 0
+    for name in sorted(set(draws.case)):
+        if f"{name}_ukf" not in results.JOBS:
+            continue
+        mc = results.load(f"{name}_ukf").draws.set_index("seed")
+        full = draws[(draws.case == name) & (draws["filter"] == "ukf")].set_index("seed")
+        both = full.index.intersection(mc.index)
+        cols = list(metrics.RMS_COLUMNS)
+        np.testing.assert_array_equal(full.loc[both, cols].to_numpy(float), mc.loc[both, cols].to_numpy(float))
+        compared += len(both)
+    assert compared >= 5

@@ -146,3 +146,31 @@ def test_every_job_is_cached_and_current():
     for n in results.JOBS:
         c = results.load(n)
         assert c.runs == c.job.runs and np.isfinite(c.nees.position).any()
+
+
+def test_a_shared_run_is_made_once_per_store_and_equals_a_fresh_run(short_scenario, tmp_path, monkeypatch):
+    """mwd.results.shared_summary: the second request reads the first's summary; other seeds or options are
+    their own runs; without a store it is the plain run, bit for bit."""
+    made = []
+    real = scenarios.run
+
+    def counting(scn, filter_name, **kw):
+        made.append((filter_name, kw.get("seed"), kw.get("filter_options")))
+        return real(scn, filter_name, **kw)
+
+    monkeypatch.setattr(scenarios, "run", counting)
+    first = results.shared_summary(short_scenario, "ekf", 3, store=tmp_path)
+    again = results.shared_summary(short_scenario, "ekf", 3, store=tmp_path)
+    assert made == [("ekf", 3, None)]
+    pd.testing.assert_series_equal(first.rms, again.rms)
+    np.testing.assert_array_equal(first.estimates.sigma, again.estimates.sigma)
+    results.shared_summary(short_scenario, "ekf", 4, store=tmp_path)
+    results.shared_summary(short_scenario, "ekf", 3, {"coupling": "start"}, store=tmp_path)
+    assert len(made) == 3 and len(list(tmp_path.glob("*.pickle"))) == 3
+    assert not list(tmp_path.glob("*.tmp"))  # written whole, then renamed
+    monkeypatch.delenv(results.RUN_STORE_ENV, raising=False)
+    plain = results.shared_summary(short_scenario, "ekf", 3)  # no store: a run of its own
+    assert len(made) == 4
+    pd.testing.assert_series_equal(plain.rms, first.rms)
+    with pytest.raises(ValueError, match="filter: 'kf'"):
+        results.shared_summary(short_scenario, "kf", 3, store=tmp_path)

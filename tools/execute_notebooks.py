@@ -11,15 +11,22 @@ paths), for the checks of ``tests/test_notebooks.py``: in cache mode the
 build's own copies in ``_build/jupyter_execute`` are the notebooks as read.
 
 The cache is made anew on every run, so a build never shows the outputs of an
-older package. A notebook that fails stops the script with its traceback and
+older package; so is ``_build/runs``, where the chapters of one build share
+their single runs (:func:`mwd.results.shared_summary`, through the variable
+``MWD_RUN_STORE``). The notebooks start longest first, by the seconds each took
+in the last recorded build (``tools/notebook_seconds.json``, rewritten by
+``--record``; a notebook not listed there starts first), so that the two
+workers finish together. A notebook that fails stops the script with its traceback and
 status 1, and leaves no cache behind (the build would then execute and report
 it itself).
 
-Usage: ``python tools/execute_notebooks.py [--jobs N] [--root .]``
+Usage: ``python tools/execute_notebooks.py [--jobs N] [--root .] [--record]``
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import shutil
 import sys
 import time
@@ -34,6 +41,8 @@ from jupyter_cache.executors.utils import single_nb_execution
 
 CACHE = Path("_build") / ".jupyter_cache"
 EXECUTED = Path("_build") / "executed"
+RUNS = Path("_build") / "runs"
+SECONDS = Path("tools") / "notebook_seconds.json"
 
 
 def toc_notebooks(root: Path) -> list[Path]:
@@ -55,6 +64,16 @@ def toc_notebooks(root: Path) -> list[Path]:
     return [root / f"{f}.ipynb" for f in files if (root / f"{f}.ipynb").exists()]
 
 
+def longest_first(notebooks: list[Path], root: Path) -> list[Path]:
+    """The notebooks by the seconds they took in the recorded build, longest first; unrecorded ones first."""
+    try:
+        seconds = json.loads((root / SECONDS).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        seconds = {}
+    known = lambda p: seconds.get(p.relative_to(root).as_posix(), float("inf"))  # noqa: E731
+    return sorted(notebooks, key=known, reverse=True)
+
+
 def _execute(path: str, timeout: int) -> tuple[str, str, float, str | None]:
     nb = nbformat.read(path, as_version=4)
     result = single_nb_execution(nb, cwd=str(Path(path).parent), timeout=timeout, allow_errors=False)
@@ -65,6 +84,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="notebooks executed at a time")
     parser.add_argument("--root", type=Path, default=Path("."), help="the book's folder (holds _toc.yml)")
+    parser.add_argument("--record", action="store_true",
+                        help=f"write each notebook's seconds to {SECONDS} (the order of later builds)")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         print(f"execute_notebooks: --jobs: must be at least 1, got {args.jobs}", file=sys.stderr)
@@ -76,8 +97,9 @@ def main(argv=None) -> int:
     cache_dir = root / CACHE
     shutil.rmtree(cache_dir, ignore_errors=True)
     shutil.rmtree(root / EXECUTED, ignore_errors=True)
-    # the later chapters run the filters and take longest: start them first
-    order = list(reversed(notebooks))
+    shutil.rmtree(root / RUNS, ignore_errors=True)
+    os.environ["MWD_RUN_STORE"] = str(root / RUNS)  # the kernels inherit it
+    order = longest_first(notebooks, root)
     start = time.perf_counter()
     executed = {}
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -105,6 +127,9 @@ def main(argv=None) -> int:
             check_validity=False, overwrite=True)
     print(f"{len(notebooks)} notebooks executed on {args.jobs} processes in "
           f"{time.perf_counter() - start:.0f} s", flush=True)
+    if args.record:
+        seconds = {Path(p).relative_to(root).as_posix(): round(executed[p][1], 1) for p in map(str, notebooks)}
+        (root / SECONDS).write_text(json.dumps(seconds, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     return 0
 
 
