@@ -305,13 +305,15 @@ def test_unknown_term_and_bad_band(case1_reference, case1_imu):
                         terms=("vibration",))
 
 
-def test_rate_random_walk_grows_with_the_square_root_of_time(case1_reference, case1_imu):
+def test_rate_random_walk_grows_with_the_square_root_of_time(static_hour):
+    # an hour at rest: the walk's growth does not depend on the motion
+    ref, ideal = static_hour
     K = 1e-6  # rad/s/sqrt(s)
     model = SensorModel(gyro=TriadErrors(random_walk=K))
     ends = []
     for seed in range(40):
-        out = only("random_walk", case1_imu, case1_reference, model, seed=seed)
-        ends.append(out.imu.omega_ib_b[-1] - case1_imu.omega_ib_b[-1])
-    T = case1_imu.t[-1]
+        out = only("random_walk", ideal, ref, model, seed=seed)
+        ends.append(out.imu.omega_ib_b[-1] - ideal.omega_ib_b[-1])
+    T = ideal.t[-1] - ideal.t[0]
     # 120 draws of a N(0, K^2 T) end value: their std within 4 standard errors
     assert np.std(ends) == pytest.approx(K * math.sqrt(T), rel=4 / math.sqrt(2 * 120))
