@@ -247,9 +247,9 @@ class ShockLog:
 
 #: draws per configuration in ``data/results/shocks.csv`` (the shock cases; the quiet ones take
 #: :data:`QUIET_RUNS`)
-RESULT_RUNS = 10
+RESULT_RUNS = 20
 #: draws of each case without shocks, run with detection on to count false alarms
-QUIET_RUNS = 5
+QUIET_RUNS = 20
 #: the configurations: (label, scenario, filter, detection on top of the file's own: None keeps the file's,
 #: draws)
 RESULT_JOBS = (
