@@ -81,6 +81,40 @@ def ideal_imu(ref: Reference) -> IMUData:
     return IMUData(ref.t[1:], dtheta, dv, ref.dt)  # a view: the times are the reference's
 
 
+def with_constant_bias(data: IMUData, gyro_bias=(0.0, 0.0, 0.0), accel_bias=(0.0, 0.0, 0.0)) -> IMUData:
+    """The increments of ``data`` plus constant biases: ``dtheta + b_g dt`` and ``dv + b_a dt``.
+
+    The simplest sensor error, for experiments with one error at a time (the
+    full error models are :func:`mwd.sensors.corrupt`'s).
+
+    Parameters
+    ----------
+    data : IMUData
+        Increments to add the biases to (not changed).
+    gyro_bias : (3,) array_like
+        Gyro bias in body axes (rad/s).
+    accel_bias : (3,) array_like
+        Accelerometer bias in body axes (m/s^2).
+
+    Returns
+    -------
+    IMUData
+        New increments on the same times.
+
+    Raises
+    ------
+    ValueError
+        If a bias is not three finite numbers.
+    """
+    biases = []
+    for name, b in (("gyro_bias", gyro_bias), ("accel_bias", accel_bias)):
+        b = np.asarray(b, dtype=float)
+        if b.shape != (3,) or not np.all(np.isfinite(b)):
+            raise ValueError(f"{name}: must be three finite numbers (body x, y, z), got {b.tolist()!r}")
+        biases.append(b)
+    return IMUData(data.t, data.dtheta + biases[0] * data.dt, data.dv + biases[1] * data.dt, data.dt)
+
+
 def ideal_magnetometer(ref: Reference, date, md_step: float = 100.0) -> np.ndarray:
     """Error-free magnetometer readings (nT) in body axes at every reference sample, ``(n, 3)``.
 

@@ -67,3 +67,23 @@ def test_ideal_magnetometer_matches_the_survey_equations(case1_reference, site):
 def test_imu_frame(case1_imu):
     df = imu.IMUData(case1_imu.t[:5], case1_imu.dtheta[:5], case1_imu.dv[:5], case1_imu.dt).to_frame()
     assert tuple(df.columns) == imu.IMU_COLUMNS
+
+
+def test_with_constant_bias_adds_rate_times_interval():
+    # a bias b (rad/s, m/s^2) adds b dt to every increment: the mean rates move by exactly b
+    t = np.arange(1, 11) * 0.05
+    data = imu.IMUData(t, np.full((10, 3), 1e-4), np.full((10, 3), -0.49), 0.05)
+    bg, ba = np.array([2e-5, 0.0, -1e-5]), np.array([0.0, 7.4e-3, 0.0])
+    out = imu.with_constant_bias(data, gyro_bias=bg, accel_bias=ba)
+    np.testing.assert_allclose(out.omega_ib_b - data.omega_ib_b, np.broadcast_to(bg, (10, 3)), atol=1e-15)
+    np.testing.assert_allclose(out.f_b - data.f_b, np.broadcast_to(ba, (10, 3)), atol=1e-13)
+    assert out.dt == data.dt and out.t is data.t
+    assert np.all(data.dtheta == 1e-4)  # the input is left alone
+    assert np.array_equal(imu.with_constant_bias(data).dv, data.dv)
+
+
+@pytest.mark.parametrize("bias", [(1.0, 2.0), (0.0, np.nan, 0.0)])
+def test_with_constant_bias_refuses_a_bad_bias(bias):
+    data = imu.IMUData(np.array([0.1]), np.zeros((1, 3)), np.zeros((1, 3)), 0.1)
+    with pytest.raises(ValueError, match="gyro_bias"):
+        imu.with_constant_bias(data, gyro_bias=bias)
