@@ -126,6 +126,32 @@ def inc_azi_tf_from_C_bn(C_bn):
     return inc, wrap_2pi(azi), wrap_2pi(tf)
 
 
+
+def euler_from_C_bn(C_bn):
+    """Pitch, roll and heading (rad) of the Euler sequence of thesis eq. 2.3, read from the body-to-ENU DCM.
+
+    The plain atan2 extraction: ``pitch = atan2(C[2, 1], hypot(C[2, 0], C[2, 2]))``,
+    ``roll = atan2(-C[2, 0], C[2, 2])``, ``heading = atan2(-C[0, 1], C[1, 1])``. Away from the
+    vertical they are ``pitch = inc - pi/2``, ``heading = -azi`` and ``roll = tf`` (modulo
+    ``2 pi``); at a vertical tool (pitch ``-pi/2``) heading and roll are ``0/0`` and only
+    ``heading - roll`` is defined, which is why the package carries attitude as a quaternion
+    and reads angles with :func:`inc_azi_tf_from_C_bn`. For teaching the singularity only.
+
+    Parameters
+    ----------
+    C_bn : array, shape (..., 3, 3)
+
+    Returns
+    -------
+    pitch, roll, heading : arrays of shape (...)
+        Pitch in ``[-pi/2, pi/2]``, roll and heading in ``(-pi, pi]`` (rad).
+    """
+    C = np.asarray(C_bn, dtype=float)
+    pitch = np.arctan2(C[..., 2, 1], np.hypot(C[..., 2, 0], C[..., 2, 2]))
+    roll = np.arctan2(-C[..., 2, 0], C[..., 2, 2])
+    heading = np.arctan2(-C[..., 0, 1], C[..., 1, 1])
+    return pitch, roll, heading
+
 # --------------------------------------------------------------------------
 # quaternions (Hamilton, scalar first)
 # --------------------------------------------------------------------------

@@ -1424,3 +1424,20 @@ def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
             ax.set_ylabel("hold inclination (deg)")
     fig.colorbar(im, ax=axs, label="azimuth RMS (deg)", shrink=0.9)
     return fig
+
+
+def angle_line_deg(a):
+    """Angles (rad) as degrees in ``[0, 360)`` for a line plot, NaN where they wrap so the line breaks there.
+
+    Parameters
+    ----------
+    a : (n,) array_like
+        Angles along the plot's x axis (rad).
+
+    Returns
+    -------
+    (n,) ndarray
+        ``a`` in degrees modulo 360, with NaN at each sample that jumps by more than 180 deg from the one before.
+    """
+    d = np.mod(np.degrees(np.asarray(a, dtype=float)), 360)
+    return np.where(np.abs(np.diff(d, prepend=d[0])) > 180, np.nan, d)

@@ -94,3 +94,17 @@ def test_attitude_angle_between():
     C1 = att.C_bn_from_inc_azi_tf(30 * DEG, 40 * DEG, 50 * DEG)
     C2 = C1 @ Rotation.from_rotvec([0, 1e-7, 0]).as_matrix()
     assert att.attitude_angle_between(C1, C2) == pytest.approx(1e-7, rel=1e-6)
+
+
+def test_euler_from_C_bn_inverts_the_eq_2_3_sequence():
+    # scipy's intrinsic z-x-y sequence, C = R_z(heading) R_x(pitch) R_y(roll), is eq. 2.3's
+    rng = np.random.default_rng(23)
+    heading, roll = rng.uniform(-np.pi, np.pi, (2, 50))
+    pitch = rng.uniform(-1.5, 1.5, 50)
+    C = Rotation.from_euler("ZXY", np.column_stack([heading, pitch, roll])).as_matrix()
+    np.testing.assert_allclose(att.euler_from_C_bn(C), (pitch, roll, heading), atol=1e-12)
+    # away from the vertical: pitch = inc - 90 deg, heading = -azi, roll = tf
+    inc, azi, tf = 30 * DEG, 208.2 * DEG, 40 * DEG
+    p, r, h = att.euler_from_C_bn(att.C_bn_from_inc_azi_tf(inc, azi, tf))
+    np.testing.assert_allclose([p, np.mod(-h, 2 * np.pi), np.mod(r, 2 * np.pi)], [inc - np.pi / 2, azi, tf],
+                               atol=1e-12)

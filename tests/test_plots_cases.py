@@ -107,3 +107,10 @@ def test_diagram_platform_names_real_modules():
     boxes = {p.get_gid() for p in ax.patches}
     assert boxes == keys
     plt.close(fig)
+
+
+def test_angle_line_deg_breaks_the_line_where_the_angle_wraps():
+    a = np.radians([350.0, 355.0, 361.0, 10.0, -5.0, -60.0])
+    out = plots.angle_line_deg(a)
+    np.testing.assert_allclose(out[[0, 1, 3, 5]], [350.0, 355.0, 10.0, 300.0])
+    assert np.isnan(out[2]) and np.isnan(out[4])  # 355 -> 1 and 10 -> 355 wrap
