@@ -70,6 +70,32 @@ class NavStates:
     bg: np.ndarray
     ba: np.ndarray
 
+    @classmethod
+    def from_attitude(cls, inc, azi, tf, lat, lon, h, v_n=(0.0, 0.0, 0.0)) -> "NavStates":
+        """One state (a batch of 1) of a tool at this attitude, position and velocity, with zero sensor biases.
+
+        Parameters
+        ----------
+        inc, azi, tf : float
+            Inclination, azimuth and gravity toolface (rad), by the rules of
+            :func:`mwd.attitude.C_bn_from_inc_azi_tf`.
+        lat, lon, h : float
+            Geodetic latitude and longitude (rad) and ellipsoidal height (m).
+        v_n : (3,) array_like
+            Velocity in ENU navigation axes (m/s).
+
+        Returns
+        -------
+        NavStates
+            ``q`` (1, 4), ``v`` (1, 3), ``pos`` (1, 3) as (lat, lon, h), ``bg`` and ``ba`` (1, 3) zeros.
+        """
+        q = attitude.quat_from_inc_azi_tf(inc, azi, tf)[None, :]
+        v = np.array([v_n], dtype=float)
+        if v.shape != (1, 3):
+            raise ValueError(f"v_n: must be three numbers (East, North, Up, m/s), got {v_n!r}")
+        pos = np.array([[lat, lon, h]], dtype=float)
+        return cls(q, v, pos, np.zeros((1, 3)), np.zeros((1, 3)))
+
     def copy(self):
         return NavStates(self.q.copy(), self.v.copy(), self.pos.copy(), self.bg.copy(), self.ba.copy())
 

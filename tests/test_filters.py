@@ -54,6 +54,19 @@ def test_boxplus_boxminus_round_trip():
     assert np.allclose(np.linalg.norm(X.q, axis=1), 1.0)
 
 
+def test_nav_state_from_attitude_reads_back_its_angles():
+    # the tool's own angles come back from the quaternion; the axis of a tool at
+    # inclination 90 deg and azimuth 90 deg (body y, toward the bit) points East
+    x = filters.NavStates.from_attitude(0.5, 3.6, 0.7, 0.89, -1.99, 900.0, v_n=(0.05, 0.09, -0.17))
+    np.testing.assert_allclose(attitude.inc_azi_tf_from_quat(x.q[0]), (0.5, 3.6, 0.7), atol=1e-12)
+    assert len(x) == 1 and np.array_equal(x.pos, [[0.89, -1.99, 900.0]])
+    assert np.array_equal(x.v, [[0.05, 0.09, -0.17]]) and not x.bg.any() and not x.ba.any()
+    east = filters.NavStates.from_attitude(np.pi / 2, np.pi / 2, 0.0, 0.9, -2.0, 0.0)
+    np.testing.assert_allclose(attitude.C_from_quat(east.q[0])[:, 1], [1.0, 0.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="v_n"):
+        filters.NavStates.from_attitude(0.5, 3.6, 0.7, 0.89, -1.99, 900.0, v_n=(0.0, 1.0))
+
+
 def test_divergence_is_reported_with_time_and_update():
     with pytest.raises(filters.FilterDivergence, match=r"t = 12\.50 s after zupt"):
         filters._chol(-np.eye(3), 12.5, "zupt")
