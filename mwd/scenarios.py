@@ -403,13 +403,16 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     s_sensors, s_aiding = ss.spawn(2)
     timings = {}
     t0 = time.perf_counter()
-    shared = error_free(scn) if shared is None else shared
-    well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
+    own = shared is None  # the error-free data are this run's alone: the measured data take their place
+    shared = error_free(scn) if own else shared
+    well_m, ref = shared.well_m, shared.ref
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     mcfg = scn.magnetics
-    measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
+    measured = sensors.corrupt(shared.ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
+                               mag_ideal=shared.mag_ideal, interference=None if mcfg is None else mcfg.interference,
+                               overwrite=own)
+    del shared
     timings["sensor errors"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     field_ = magnetics.field_at(scn.plan.surface, scn.date)

@@ -374,7 +374,8 @@ def _streams(seed):
 
 
 def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_felt, t_mid, shocks, consts, tag):
-    """One triad's errors on mean rates ``u`` (n, 3), in the order of TERMS; returns the increments.
+    """One triad's errors on mean rates ``u`` (n, 3), in the order of TERMS; returns the increments (in ``u``'s
+    array when it is contiguous: the caller's own).
 
     The random draws are made here, each term from its own stream; the
     per-sample arithmetic runs in one compiled pass (:func:`mwd._kernels.sensors.triad_compose`).
@@ -447,10 +448,11 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
         noise = rng_of("noise").normal(0.0, 1.0, (n, 3))
     rng_limit = p.range if (on("saturation") and p.range) else math.inf
     empty = np.zeros((0, 3))
-    incr = triad_compose(np.ascontiguousarray(u), np.ascontiguousarray(f_felt), T, Tdot, V, s, a, M, b0,
-                               temp, t_signs, g_sens, vib_bias, v_signs,
-                               empty if extra is None else extra, empty if noise is None else noise,
-                               noise_scale, vib_noise, rng_limit, dt)
+    u = np.ascontiguousarray(u)
+    f_felt = u if f_felt is u else np.ascontiguousarray(f_felt)
+    incr = triad_compose(u, f_felt, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias, v_signs,
+                         empty if extra is None else extra, empty if noise is None else noise,
+                         noise_scale, vib_noise, rng_limit, dt, u)  # over u: the caller's own array
     del extra, noise
     if on("quantization") and p.quantization:
         # np.diff(round(cumsum(incr) / quantum) * quantum, prepend=0), in place but for the difference
@@ -465,7 +467,7 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
 
 
 def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment = Environment(), seed=0,
-            terms=TERMS, mag_ideal=None, interference=None) -> Measured:
+            terms=TERMS, mag_ideal=None, interference=None, overwrite=False) -> Measured:
     """Measured IMU (and magnetometer) data: ``ideal`` plus the errors of ``model`` in ``env``.
 
     Parameters
@@ -485,6 +487,10 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
     interference : mwd.interference.Interference, optional
         Drill-string interference added to the magnetometer readings (body
         axes, the BHA in the hole at each sample); it draws nothing.
+    overwrite : bool
+        Let the measured data take the place of ``ideal``'s increments and of
+        ``mag_ideal`` (their arrays are overwritten; the caller drops them):
+        the same results with some 70 bytes a sample less memory.
     """
     terms = tuple(terms)
     unknown = [t for t in terms if t not in TERMS]
@@ -503,8 +509,10 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
     del Tdot_ref
     V_ref = vibration_level(ref, env)
     V = V_ref[1:]
-    omega = ideal.omega_ib_b
-    f = ideal.f_b
+    # the mean rates are new arrays (or, with overwrite, ideal's own); the triads' increments are written
+    # over them
+    omega = np.divide(ideal.dtheta, dt, out=ideal.dtheta) if overwrite else ideal.omega_ib_b
+    f = np.divide(ideal.dv, dt, out=ideal.dv) if overwrite else ideal.f_b
     vib_velocity = None
     if on("vibration") and (env.vibration_drilling or env.vibration_stationary):
         lo, hi = env.vibration_band
@@ -530,7 +538,8 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
     del f, T, Tdot, V, t_mid  # what follows keeps the (n, 3) arrays it returns only
     mag = None
     if mag_ideal is not None:
-        mag = np.array(mag_ideal, dtype=float, copy=True)
+        mag = mag_ideal if overwrite and isinstance(mag_ideal, np.ndarray) and mag_ideal.dtype == float else \
+            np.array(mag_ideal, dtype=float, copy=True)
         if mag.shape != (len(ref), 3):
             raise ValueError(f"mag_ideal: shape {mag.shape} does not match the reference ({len(ref)}, 3)")
         if on("mag"):
