@@ -393,7 +393,7 @@ def test_triad_compose_against_numpy(rng):
     extra, noise = rng.normal(0, 1e-3, (n, 3)), rng.normal(0, 1, (n, 3))
     g_sens, vib_bias, noise_scale, vib_noise, limit, dt = 1e-4, 2e-3, 0.05, 0.3, 2.5, 0.01
     args = (u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias, v_signs)
-    out = ksens.triad_compose(*args, extra, noise, noise_scale, vib_noise, limit, dt)
+    out = ksens.triad_compose(*args, extra, noise, noise_scale, vib_noise, limit, dt, np.empty((n, 3)))
     tb = temp[0] * T + temp[1] * T * T + temp[2] * Tdot
     y = u * (1 + s + a * np.sign(u)) + u @ M.T + b0 + tb[:, None] * t_signs + g_sens * f \
         + vib_bias * V[:, None] * v_signs
@@ -401,5 +401,14 @@ def test_triad_compose_against_numpy(rng):
     assert np.any(np.abs(out) == limit * dt)  # the clipping is exercised
     np.testing.assert_allclose(out, ref, rtol=1e-14, atol=1e-17)
     # without the optional (0, 3) arrays
-    bare = ksens.triad_compose(*args, np.zeros((0, 3)), np.zeros((0, 3)), noise_scale, vib_noise, np.inf, dt)
+    bare = ksens.triad_compose(*args, np.zeros((0, 3)), np.zeros((0, 3)), noise_scale, vib_noise, np.inf, dt,
+                               np.empty((n, 3)))
     np.testing.assert_allclose(bare, y * dt, rtol=1e-14, atol=1e-17)
+    # written over its own input (u, and f as u for an accelerometer triad): the same bits
+    u2 = u.copy()
+    over = ksens.triad_compose(u2, f, *args[2:], extra, noise, noise_scale, vib_noise, limit, dt, u2)
+    assert over is u2 and np.array_equal(over, out)
+    f2 = f.copy()
+    same = ksens.triad_compose(f, f, *args[2:], extra, noise, noise_scale, vib_noise, limit, dt, np.empty((n, 3)))
+    over_f = ksens.triad_compose(f2, f2, *args[2:], extra, noise, noise_scale, vib_noise, limit, dt, f2)
+    assert np.array_equal(over_f, same)

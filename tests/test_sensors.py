@@ -315,3 +315,27 @@ def test_rate_random_walk_grows_with_the_square_root_of_time(case1_reference, ca
     T = case1_imu.t[-1]
     # 120 draws of a N(0, K^2 T) end value: their std within 4 standard errors
     assert np.std(ends) == pytest.approx(K * math.sqrt(T), rel=4 / math.sqrt(2 * 120))
+
+
+def test_overwrite_gives_the_same_data_in_the_ideal_arrays(case1_reference, case1_imu):
+    from mwd import imu
+
+    ref = case1_reference.slice(0, 30001)
+    B = imu.ideal_magnetometer(ref, "2018-01-01")
+    ideal = case1_imu.__class__(case1_imu.t[:30000], case1_imu.dtheta[:30000], case1_imu.dv[:30000], case1_imu.dt)
+    from mwd import scenarios
+
+    model = scenarios.load_scenario("case1").model
+    env = Environment(vibration_drilling=2.0)
+    kept = sensors.corrupt(ideal, ref, model, env, seed=8, mag_ideal=B)
+    mine = imu.IMUData(ideal.t, ideal.dtheta.copy(), ideal.dv.copy(), ideal.dt)
+    B2 = B.copy()
+    over = sensors.corrupt(mine, ref, model, env, seed=8, mag_ideal=B2, overwrite=True)
+    assert over.imu.dtheta is mine.dtheta and over.imu.dv is mine.dv and over.mag is B2
+    for a, b in ((kept.imu.dtheta, over.imu.dtheta), (kept.imu.dv, over.imu.dv), (kept.mag, over.mag),
+                 (kept.vibration_velocity, over.vibration_velocity)):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(kept.mag, B)  # the magnetometer errors are on
+    # without overwrite the inputs are left as they were
+    assert not np.array_equal(ideal.dtheta, mine.dtheta)
+    assert np.array_equal(ideal.dtheta, imu.ideal_imu(ref).dtheta)
