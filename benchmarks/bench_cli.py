@@ -6,9 +6,11 @@ other work slows every figure; compare the figures of one run of the script):
 * ``import``: a fresh ``python -c "import mwd.cli"`` (interpreter, numpy,
   pandas, scipy, numba and the package), best of 3;
 * ``in-process``: :func:`mwd.scenarios.run` of Case 1 in a process that has
-  already run it once (kernels loaded), best of 2, and in the same process
-  the outputs the command writes: ``rms.csv`` and ``estimates.csv``
-  (:func:`mwd.files.csv_text`) and the two figures
+  already run it once (kernels loaded), best of 2; once more with
+  ``smooth=True``, the work the command does with ``--out`` for the UKF and the
+  EKF (the Rauch-Tung-Striebel smoother for ``survey.csv``); and in the same
+  process the outputs the command writes: ``rms.csv`` and ``estimates.csv``
+  (:func:`mwd.files.csv_text`), ``survey.csv`` and the two figures
   (:func:`mwd.plots.save_result_figures`);
 * ``command``: ``python -m mwd simulate case1 --filter F --out DIR`` wall
   time, best of 2, warm numba cache; the overhead is the command's time less
@@ -52,7 +54,7 @@ def wall(cmd, env=None, cwd=None):
 
 def in_process(filter_name):
     """Best of 2 of scenarios.run after a warm-up, then the outputs the command writes."""
-    from mwd import cli, files, metrics, plots, scenarios
+    from mwd import cli, files, metrics, plots, scenarios, survey_table
 
     scn = scenarios.load_scenario("case1")
     scenarios.run(scn, filter_name)
@@ -65,6 +67,14 @@ def in_process(filter_name):
             best = (t, res.timings, c)
         if _ == 0:
             del res
+    # the command writes the smoothed survey too (smooth=True for the UKF and the EKF): the same work in-process
+    smooth = filter_name in ("ukf", "ekf")
+    t_smooth = None
+    if smooth:
+        del res
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = scenarios.run(scn, filter_name, smooth=True)
+        t_smooth = (time.perf_counter() - t0, time.process_time() - c0, res.timings.get("smoother", 0.0))
     # (the package before csv_text: pandas' own writer, for a before/after comparison)
     csv_text = getattr(files, "csv_text", lambda f: f.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
     with tempfile.TemporaryDirectory() as tmp:
@@ -74,9 +84,12 @@ def in_process(filter_name):
         Path(tmp, "estimates.csv").write_text(csv_text(cli._estimates_frame(res)))
         t_csv = time.perf_counter() - t0
         t0 = time.perf_counter()
+        survey_table.run_survey(res, None)
+        t_survey = time.perf_counter() - t0
+        t0 = time.perf_counter()
         plots.save_result_figures(res, tmp)
         t_fig = time.perf_counter() - t0
-    return best, t_csv, t_fig
+    return best, t_smooth, t_csv, t_survey, t_fig
 
 
 def main():
@@ -89,11 +102,15 @@ def main():
     print(f"mwd from {os.path.dirname(mwd.__file__)}; {os.cpu_count()} CPUs; {load()}")
     imp, p = min((wall([py, "-c", "import mwd.cli"], cwd=here) for _ in range(3)), key=lambda r: r[0])
     print(f"import mwd.cli in a fresh interpreter        {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
-    (t_run, timings, c_run), t_csv, t_fig = in_process(name)
+    (t_run, timings, c_run), t_smooth, t_csv, t_survey, t_fig = in_process(name)
     parts = ", ".join(f"{k} {v:.2f}" for k, v in timings.items())
     print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s, CPU {c_run:6.2f} s   "
           f"({parts}; {load()})")
+    if t_smooth is not None:
+        print(f"  the same with smooth=True (as the command)  {t_smooth[0]:6.2f} s, CPU {t_smooth[1]:6.2f} s   "
+              f"(smoother {t_smooth[2]:.2f} s)")
     print(f"  writing rms.csv + estimates.csv             {t_csv:6.2f} s")
+    print(f"  survey.csv (mwd.survey_table.run_survey)    {t_survey:6.2f} s")
     print(f"  the two figures                             {t_fig:6.2f} s")
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", name, "--out", str(Path(tmp) / "out")]
@@ -102,6 +119,9 @@ def main():
               f"({load()})")
         print(f"  overhead over the in-process run            {t_cmd - t_run:6.2f} s, CPU {p.cpu - c_run:6.2f} s   "
               "(goal <= 1.5 s)")
+        if t_smooth is not None:
+            print(f"  overhead over the in-process smooth=True run {t_cmd - t_smooth[0]:5.2f} s, "
+                  f"CPU {p.cpu - t_smooth[1]:6.2f} s   (imports, kernel loading, CSV, survey, figures)")
         if "--cold" in args:
             env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache"))
             t_cold, p = wall(cmd, env=env, cwd=here)

@@ -114,6 +114,10 @@ def cross_covariance(d, r, Wc):
     return (np.asarray(d, float) * np.asarray(Wc, float)[:, None]).T @ np.asarray(r, float)
 
 
+#: epochs whose smoother gains are computed in one call (memory: 3.6 kB an epoch while they are used)
+_GAIN_BLOCK = 1024
+
+
 def rts(x_filt, P_filt, x_pred, P_pred, link, link_kind="transition", plus=None, minus=None):
     """The Rauch-Tung-Striebel recursion of the module docstring, on any state with ``plus`` and ``minus``.
 
@@ -154,9 +158,16 @@ def rts(x_filt, P_filt, x_pred, P_pred, link, link_kind="transition", plus=None,
     G = np.zeros_like(P_filt)
     xs[n - 1] = x_filt[n - 1]
     Ps[n - 1] = P_filt[n - 1]
+    a = n - 1
     for k in range(n - 2, -1, -1):
-        C = P_filt[k] @ link[k + 1].T if link_kind == "transition" else link[k + 1]
-        Gk = np.linalg.solve(P_pred[k + 1], C.T).T  # P_pred symmetric
+        if k < a:
+            # the gains depend on the forward run only: a block of them in one stacked call (each matrix
+            # takes the same BLAS and LAPACK calls as one at a time, so the bits are those of one at a time)
+            a = max(0, k + 1 - _GAIN_BLOCK)
+            C = P_filt[a:k + 1] @ np.swapaxes(link[a + 1:k + 2], 1, 2) if link_kind == "transition" \
+                else link[a + 1:k + 2]
+            GT = np.linalg.solve(P_pred[a + 1:k + 2], np.swapaxes(C, 1, 2))  # P_pred symmetric: G^T
+        Gk = GT[k - a].T
         xs[k] = plus(x_filt[k], Gk @ minus(xs[k + 1], x_pred[k + 1]))
         P = P_filt[k] + Gk @ (Ps[k + 1] - P_pred[k + 1]) @ Gk.T
         Ps[k] = 0.5 * (P + P.T)

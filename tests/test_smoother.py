@@ -157,3 +157,33 @@ def test_compiled_and_python_ekf_keep_the_same_moments(short_runs):
     cols = ["lat_m", "lon_m", "height_m"]
     np.testing.assert_allclose(res.smoothed_errors[cols], py.smoothed_errors[cols], rtol=0, atol=1e-5)
     assert metrics.rms(py.smoothed_errors).lat_m == pytest.approx(res.smoothed_rms.lat_m, rel=1e-4)
+
+
+@pytest.mark.parametrize("link_kind", ["transition", "cross"])
+def test_rts_gains_in_blocks_are_the_one_at_a_time_bits(link_kind, monkeypatch):
+    """The recursion with its gains computed in stacked blocks gives the bits of the plain loop."""
+    rng = np.random.default_rng(4)
+    n, m = 37, 15
+
+    def spd():
+        a = rng.normal(size=(n, m, m))
+        return a @ np.swapaxes(a, 1, 2) + m * np.eye(m)
+
+    P_filt, P_pred, link = spd(), spd(), rng.normal(size=(n, m, m))
+    x_filt, x_pred = list(rng.normal(size=(n, m))), list(rng.normal(size=(n, m)))
+    xs_ref, Ps_ref, G_ref = [None] * n, np.empty_like(P_filt), np.zeros_like(P_filt)
+    xs_ref[-1], Ps_ref[-1] = x_filt[-1], P_filt[-1]
+    for k in range(n - 2, -1, -1):  # the loop as written before the gains were stacked
+        C = P_filt[k] @ link[k + 1].T if link_kind == "transition" else link[k + 1]
+        Gk = np.linalg.solve(P_pred[k + 1], C.T).T
+        xs_ref[k] = x_filt[k] + Gk @ (xs_ref[k + 1] - x_pred[k + 1])
+        P = P_filt[k] + Gk @ (Ps_ref[k + 1] - P_pred[k + 1]) @ Gk.T
+        Ps_ref[k] = 0.5 * (P + P.T)
+        G_ref[k] = Gk
+    for block in (1, 5, 1024):  # blocks that split the epochs unevenly, and one block for all
+        monkeypatch.setattr(smoother, "_GAIN_BLOCK", block)
+        xs, Ps, G = smoother.rts(x_filt, P_filt, x_pred, P_pred, link, link_kind)
+        assert np.array_equal(np.array(xs), np.array(xs_ref)) and np.array_equal(Ps, Ps_ref)
+        assert np.array_equal(G, G_ref)
+    xs, Ps, _ = smoother.rts(x_filt[:1], P_filt[:1], x_pred[:1], P_pred[:1], link[:1], link_kind)
+    assert np.array_equal(xs[0], x_filt[0]) and np.array_equal(Ps[0], P_filt[0])
