@@ -370,7 +370,9 @@ def comparison(res):
 
 def main():
     t_start = time.perf_counter()
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; numba {numba.get_num_threads()} threads")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; numba {numba.get_num_threads()} threads; "
+          f"the UKF's sigma-point batches {'multi-threaded' if strapdown.cores_free() else 'serial'} at this load "
+          f"(mwd.strapdown.cores_free)")
     scn = scenarios.load_scenario("case1")
     if "--stretch-only" in sys.argv[1:]:
         res = scenarios.run(scn, "ekf")

@@ -23,6 +23,9 @@ of a 15-state UKF - over a block of samples, keeping only the final states
 
 from __future__ import annotations
 
+import math
+import os
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +38,28 @@ from .kinematics import Reference
 
 #: state-steps (states x samples) above which :func:`propagate_batch` uses the multi-threaded kernel
 PARALLEL_MIN_STEPS = 1_000
+#: the multi-threaded kernel only while the 1-minute load average is below the cores plus this (re-read each second)
+PARALLEL_LOAD_MARGIN = 0.5
+_load_state = [-math.inf, True]  # time of the last reading (s, monotonic), whether a core is free
+
+
+def cores_free() -> bool:
+    """Whether the machine's load leaves room for numba's threads (the run's own threads included).
+
+    On a machine whose cores other processes hold, each short parallel region
+    waits for a descheduled thread: Case 1's full UKF took 102 s with two
+    threads and some 56 s with one at a load average of 16 on 2 cores. The
+    kernels are the same arithmetic either way (one state per thread), so the
+    choice changes no result.
+    """
+    now = time.monotonic()
+    if now - _load_state[0] > 1.0:
+        try:
+            load = os.getloadavg()[0]
+        except OSError:
+            load = 0.0
+        _load_state[:] = [now, load < (os.cpu_count() or 1) + PARALLEL_LOAD_MARGIN]
+    return _load_state[1]
 
 
 @dataclass
@@ -101,8 +126,8 @@ def propagate_batch(q, v, pos, prev_dtheta, prev_dv, dtheta, dv, dt, gyro_bias=N
     ba = np.zeros((m, 3)) if accel_bias is None else np.ascontiguousarray(accel_bias, dtype=float)
     # one state (the EKF) runs on one thread: starting threads costs more than the work. Sigma-point
     # batches use both cores; on a machine loaded by other processes that start-up cost grows a lot
-    # (5-12 ms per call measured), and PARALLEL_MIN_STEPS can be raised to keep them serial too
-    kernel = (_kernels.propagate_batch if m > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS
+    # (5-12 ms per call measured): they run serially while the load average says the cores are taken
+    kernel = (_kernels.propagate_batch if m > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and cores_free()
               else _kernels.propagate_batch_serial)
     kernel(q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
 
