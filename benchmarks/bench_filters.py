@@ -4,7 +4,7 @@ Case 1 (data/scenarios/case1.yaml): the Table 5-4 S-well at 0.1 m/s, 100 Hz,
 all external updates; about 1.7 million IMU samples. Targets:
 
 1. end to end (generation, sensor errors, aiding and alignment, filter)
-   <= 15 s with the UKF and <= 3 s with the EKF. One warm-up run of the UKF
+   <= 6 s with the full UKF, <= 2.5 s with the reduced UKF and <= 1.2 s with the EKF. One warm-up run of the UKF
    (numba compiles or loads its cache on first use), then the best of two
    runs of each filter (the first EKF run loads the compiled EKF loop of
    ``mwd._ekf``; the best of two leaves that out).
@@ -96,7 +96,7 @@ def case1_one_thread(scn):
     numba.set_num_threads(1)
     try:
         print(f"Case 1 with numba.set_num_threads(1) instead of {nt} (one run each, diagnostic):")
-        for name, target in (("ukf", 15), ("ukf-reduced", 2.5), ("ekf", 3)):
+        for name, target in (("ukf", 6), ("ukf-reduced", 2.5), ("ekf", 1.2)):
             print_timings(name.upper(), *timed(lambda: scenarios.run(scn, name)), target)
     finally:
         numba.set_num_threads(nt)
@@ -119,9 +119,9 @@ def case1(scn):
             del r
         best[name] = min(runs, key=lambda r: r[1])
     print("Case 1 end to end, best of 2 (s):")
-    print_timings("UKF", *best["ukf"], 15)
+    print_timings("UKF", *best["ukf"], 6)
     print_timings("UKF-red", *best["ukf-reduced"], 2.5)
-    print_timings("EKF", *best["ekf"], 3)
+    print_timings("EKF", *best["ekf"], 1.2)
     share = best["ukf-reduced"][0].timings["filter"] / best["ukf"][0].timings["filter"]
     print(f"  filter time reduced / full UKF: {share:.3f}   (goal <= 0.2)")
     print(f"  position RMS (lat, lon, height) m: UKF {best['ukf'][0].rms.iloc[:3].round(3).tolist()}, "
