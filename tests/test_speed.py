@@ -29,7 +29,8 @@ def test_quantization_in_place_is_the_diff_of_the_rounded_sum():
     p = sensors.TriadErrors(quantization=1e-6)
     on = ("quantization",).__contains__
     T = np.zeros(n)
-    got = sensors._triad_errors(u, 0.01, p, lambda name: rng, on, n, T, T, T, True, u, None, (), {}, "gyro")
+    own = u.copy()  # _triad_errors writes the increments over the mean rates it is given
+    got = sensors._triad_errors(own, 0.01, p, lambda name: rng, on, n, T, T, T, True, own, None, (), {}, "gyro")
     incr = u * 0.01
     expected = np.diff(np.round(np.cumsum(incr, axis=0) / 1e-6) * 1e-6, axis=0, prepend=0.0)
     assert np.array_equal(got, expected)
