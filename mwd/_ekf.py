@@ -33,7 +33,7 @@ from .updates import compiled_model, stack_epoch
 def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
             qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
             out_nis, out_cov, pred_q, pred_v, pred_pos, pred_bg, pred_ba, pred_P, pred_phi, infl, gate, gate_infl,
-            max_consecutive, in_a_row, out_rej):
+            max_consecutive, in_a_row, out_rej, md, md_g, md_par, out_md):
     """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
     ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
@@ -54,15 +54,24 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     success, or ``(epoch, stage)`` where the covariance stopped being
     positive definite: stage 0 the innovation covariance of the epoch's
     update, 1 the covariance after it.
+
+    The MD error state (:class:`mwd.filters.EKF.augment_md`): with ``md_g`` (n, K, MAX_ROWS) the
+    sensitivities of :func:`mwd.updates.md_state_table` (or (0, K, MAX_ROWS) for none), ``P`` is
+    (16, 16), ``md`` (1,) the state's estimate (m, updated in place), ``md_par`` its correlation
+    time (s) and standard deviation (m), and ``out_md`` (n, 2) receives its estimate and
+    standard deviation after each epoch; ``out_cov`` and ``pred_*`` are then 16 x 16.
     """
     n_ep = ep_k.shape[0]
-    N = 15
+    NX = 15
+    N = P.shape[0]
+    aug = md_g.shape[0] > 0
     I15 = np.eye(N)
+    Phi_md = np.eye(N)
     pdth = np.zeros((1, 3))
     pdv = np.zeros((1, 3))
     C = np.empty((3, 3))
     tmp = np.empty(3)
-    F = np.zeros((N, N))
+    F = np.zeros((NX, NX))
     n_kinds = rows.shape[0]
     n_z = 0
     for u in range(n_kinds):
@@ -72,9 +81,11 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     z = np.empty(n_z)
     Rd = np.empty(n_z)
     ang = np.zeros(n_z, np.bool_)
-    Z = np.empty((2 * N + 1, n_z))
+    Z = np.empty((2 * NX + 1, n_z))
+    g = np.zeros(n_z)
     L = np.empty((n_z, n_z))
     LP = np.empty((N, N))
+    a_md = 1.0
     k_prev = k_start
     pending = False
     for j in range(n_ep):
@@ -91,14 +102,23 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         q_start = q[0].copy()
         _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
         Phi = error_transition(q_start, q[0], mid, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
-        P[:, :] = Phi @ P @ Phi.T
-        for a in range(N):
+        if aug:
+            a_md = math.exp(-T / md_par[0])
+            Phi_md[:NX, :NX] = Phi
+            Phi_md[NX, NX] = a_md
+            Phi = Phi_md
+            md[0] *= a_md
+            P[:, :] = Phi @ P @ Phi.T
+            P[NX, NX] += md_par[1] ** 2 * (1.0 - a_md * a_md)
+        else:
+            P[:, :] = Phi @ P @ Phi.T
+        for a in range(NX):
             P[a, a] += qdiag[a] * T
         if infl.shape[0] > 0:
-            for a in range(N):
+            for a in range(NX):
                 P[a, a] += infl[j, a]
         if pending:
-            for a in range(N):
+            for a in range(NX):
                 P[a, a] += gate_infl[a]
             pending = False
         P[:, :] = 0.5 * (P + P.T)
@@ -111,7 +131,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         nu_, m = stack_epoch(j, q[0], avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C)
         if nu_ > 0:
             qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], jac_deltas)
-            for i in range(2 * N + 1):
+            for i in range(2 * NX + 1):
                 r = 0
                 for u in range(nu_):
                     c = kinds[u]
@@ -119,14 +139,24 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                     r += nrow[u]
             H = np.empty((m, N))
             for a in range(m):
-                for b in range(N):
-                    d = Z[1 + b, a] - Z[1 + N + b, a]
+                for b in range(NX):
+                    d = Z[1 + b, a] - Z[1 + NX + b, a]
                     if ang[a]:
                         d = _wrap(d)
                     H[a, b] = d / (2.0 * jac_step[b])
+            if aug:  # the MD error's column: the kinds' sensitivities
+                r = 0
+                for u in range(nu_):
+                    for a in range(nrow[u]):
+                        g[r + a] = md_g[j, kinds[u], a]
+                    r += nrow[u]
+                for a in range(m):
+                    H[a, NX] = g[a]
             nu = np.empty(m)
             for a in range(m):
                 nu[a] = z[a] - Z[0, a]
+                if aug:
+                    nu[a] -= g[a] * md[0]
                 if ang[a]:
                     nu[a] = _wrap(nu[a])
             PHt = P @ H.T
@@ -179,6 +209,8 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 dx = (K @ nu).reshape(1, N)
                 qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
                 q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
+                if aug:
+                    md[0] += dx[0, NX]
                 IKH = I15 - K @ H
                 KR = K.copy()
                 for b in range(m):
@@ -193,8 +225,11 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         out_pos[j] = pos[0]
         out_bg[j] = bg[0]
         out_ba[j] = ba[0]
-        for a in range(N):
+        for a in range(NX):
             out_sigma[j, a] = math.sqrt(P[a, a])
+        if aug:
+            out_md[j, 0] = md[0]
+            out_md[j, 1] = math.sqrt(P[NX, NX])
         if out_cov.shape[0] > 0:
             out_cov[j] = P
     return -1, 0

@@ -47,7 +47,7 @@ from .aiding import Measurements
 from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
-from .updates import KIND_NAMES, origin_frame, tabulate, updates_at
+from .updates import KIND_NAMES, md_state_table, origin_frame, tabulate, updates_at
 
 #: names of the 15 error states, in order
 STATE_NAMES = ("pos_e", "pos_n", "pos_u", "vel_e", "vel_n", "vel_u", "att_e", "att_n", "att_u",
@@ -119,6 +119,16 @@ class FilterConfig:
     #: the MD error in the reported position covariance (:func:`consider_md_error`): ``"off"``, ``"add"`` its
     #: variance along the tool axis, or ``"floor"`` the along-hole variance at no less than it
     consider_md_error: str = "off"
+    #: carry the rig's MD error as a 16th state (:func:`mwd.updates.md_state_table`): a Gauss-Markov error
+    #: of the aiding's ``md_sigma`` and ``md_corr_time`` in the station, CUPT and velocity models
+    md_error_state: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.md_error_state, bool):
+            raise ValueError(f"md_error_state: {self.md_error_state!r} must be true or false")
+        if self.md_error_state and self.consider_md_error != "off":
+            raise ValueError(f"md_error_state: with consider_md_error {self.consider_md_error!r} the MD error "
+                             "would count twice; set consider_md_error off")
 
     def Q(self, dt):
         """Process noise covariance over ``dt`` seconds (diagonal)."""
@@ -167,6 +177,10 @@ class Estimates:
     rejected: np.ndarray | None = None
     #: what the smoother needs (:class:`mwd.smoother.ForwardMoments`), when :func:`run_filter` was asked for it
     moments: object = None
+    #: (n,) the MD error state's estimate (m), with ``FilterConfig.md_error_state``
+    md: np.ndarray | None = None
+    #: (n,) its standard deviation (m)
+    md_sigma: np.ndarray | None = None
 
 
 def _chol(P, t, what):
@@ -197,7 +211,13 @@ def merwe_weights(n, alpha, beta, kappa):
 
 
 class UKF:
-    """The thesis' 15-state UKF with the mechanization as its process model."""
+    """The thesis' 15-state UKF with the mechanization as its process model.
+
+    With :meth:`augment_md` (run by :func:`run_filter` for ``FilterConfig.md_error_state``) a 16th
+    state, the MD error, rides along: each sigma point carries its own, decayed by the
+    Gauss-Markov factor in the prediction and added through the models' sensitivity ``g``
+    (:func:`mwd.updates.md_state_table`) in the updates.
+    """
 
     name = "ukf"
     #: keep the cross-covariance of each prediction in ``link`` (for the smoother)
@@ -211,16 +231,27 @@ class UKF:
         self.t = 0.0
         self.last = "initialisation"
         self.innovation = None
+        self.md = None
+
+    def augment_md(self, sigma, tau):
+        """Add the MD error state (m): zero, of standard deviation ``sigma`` (m), correlation time ``tau`` (s)."""
+        _augment_md(self, sigma, tau)
+        self.Wm, self.Wc = merwe_weights(N_STATES + 1, self.cfg.alpha, self.cfg.beta, self.cfg.kappa)
 
     def _sigma(self):
         d = sigma_deviations(self.P, self.cfg.alpha, self.cfg.kappa, self.t, self.last)
         return d, boxplus(self.x, d)
 
-    def _mean_cov(self, X):
+    def _mean_cov(self, X, md=None):
         d0 = boxminus(X, X.take(0))
+        if md is not None:
+            d0 = np.column_stack([d0, md - md[0]])
         mean_d = self.Wm @ d0
         xbar = boxplus(X.take(0), mean_d[None, :])
         r = boxminus(X, xbar)
+        if md is not None:
+            self.md = md[0] + mean_d[N_STATES]
+            r = np.column_stack([r, md - self.md])
         return xbar, r, (r * self.Wc[:, None]).T @ r
 
     def predict(self, dtheta, dv, dt, pdth, pdv, t):
@@ -229,20 +260,35 @@ class UKF:
         pth = np.tile(pdth, (m, 1))
         pv = np.tile(pdv, (m, 1))
         propagate_batch(X.q, X.v, X.pos, pth, pv, dtheta, dv, dt, X.bg, X.ba)
-        self.x, r, P = self._mean_cov(X)
+        T = dt * dtheta.shape[0]
+        if self.md is None:
+            self.x, r, P = self._mean_cov(X)
+        else:
+            a = math.exp(-T / self.md_tau)
+            self.x, r, P = self._mean_cov(X, a * (self.md + d[:, N_STATES]))
         if self.keep_link:
             self.link = cross_covariance(d, r, self.Wc)
-        self.P = P + self.cfg.Q(dt * dtheta.shape[0])
+        if self.md is None:
+            self.P = P + self.cfg.Q(T)
+        else:
+            self.P = P + _md_noise(self.cfg.Q(T), self.md_sigma, a)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
         self.last = "prediction"
 
-    def prior_nis(self, ups):
-        """The NIS each update of ``ups`` would have on its own, before any of them is applied."""
-        _, X = self._sigma()
+    def _images(self, h, d, X, g):
+        Z = h(X)
+        if self.md is not None:
+            Z = Z + (self.md + d[:, N_STATES])[:, None] * g[None, :]
+        return Z
+
+    def prior_nis(self, ups, md_rows=None):
+        """The NIS each update of ``ups`` would have on its own, before any of them is applied
+        (``md_rows``: each update's sensitivity to the MD error state, when it is one)."""
+        d, X = self._sigma()
         out = []
-        for u in ups:
-            Z = u.h(X)
+        for i, u in enumerate(ups):
+            Z = self._images(u.h, d, X, None if md_rows is None else md_rows[i])
             zbar = self.Wm @ Z
             if u.angles.any():
                 zbar[u.angles] = Z[0, u.angles] + self.Wm @ wrap_pi(Z[:, u.angles] - Z[0, u.angles])
@@ -253,17 +299,49 @@ class UKF:
             out.append(float(nu @ np.linalg.solve((dz * self.Wc[:, None]).T @ dz + u.R, nu)))
         return out
 
-    def update(self, ups, t):
+    def update(self, ups, t, md_rows=None):
+        """Apply the updates ``ups`` stacked (``md_rows``: their sensitivities to the MD error state)."""
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
         self.last = name
         d, X = self._sigma()
-        dx, self.P, nu, Pzz = unscented_update(self.P, d, h(X), self.Wm, self.Wc, z, R, ang, t, name,
-                                               innovation=True)
+        g = None if md_rows is None else np.concatenate(md_rows)
+        dx, self.P, nu, Pzz = unscented_update(self.P, d, self._images(h, d, X, g), self.Wm, self.Wc, z, R, ang,
+                                               t, name, innovation=True)
         self.innovation = (nu, Pzz)
         self.x = boxplus(self.x, dx[None, :])
+        if self.md is not None:
+            self.md += dx[N_STATES]
         # positive definiteness is checked by the Cholesky of the next sigma-point draw, which names this update
+
+
+def _augment_md(filt, sigma, tau):
+    if not (sigma > 0 and tau > 0):
+        raise ValueError(f"md_error_state: the MD error's sigma {sigma!r} m and correlation time {tau!r} s "
+                         "must be positive")
+    if filt.md is not None:
+        raise ValueError(f"{filt.name}: the MD error state is already there")
+    P = np.zeros((N_STATES + 1, N_STATES + 1))
+    P[:N_STATES, :N_STATES] = filt.P
+    P[N_STATES, N_STATES] = sigma ** 2
+    filt.P, filt.md, filt.md_sigma, filt.md_tau = P, 0.0, float(sigma), float(tau)
+
+
+def _md_transition(Phi, a):
+    """The transition ``Phi`` (15, 15) with the MD error's Gauss-Markov factor ``a``: (16, 16)."""
+    out = np.zeros((N_STATES + 1, N_STATES + 1))
+    out[:N_STATES, :N_STATES] = Phi
+    out[N_STATES, N_STATES] = a
+    return out
+
+
+def _md_noise(Q, sigma, a):
+    """The process noise ``Q`` (15, 15) with the MD error's over one cycle, ``sigma^2 (1 - a^2)``: (16, 16)."""
+    out = np.zeros((N_STATES + 1, N_STATES + 1))
+    out[:N_STATES, :N_STATES] = Q
+    out[N_STATES, N_STATES] = sigma ** 2 * (1.0 - a * a)
+    return out
 
 
 def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update", innovation=False):
@@ -323,6 +401,15 @@ class EKF:
         self.coupling = coupling
         self.t = 0.0
         self.innovation = None
+        self.md = None
+
+    def augment_md(self, sigma, tau):
+        """Add the MD error state (m): zero, of standard deviation ``sigma`` (m), correlation time ``tau`` (s).
+
+        The error state becomes 16 long: its transition over a cycle of ``T`` s is ``exp(-T / tau)``,
+        its driving noise ``sigma^2 (1 - exp(-2 T / tau))``, and it enters the MD-based updates by
+        their sensitivities ``g`` (:func:`mwd.updates.md_state_table`) as the 16th column of ``H``."""
+        _augment_md(self, sigma, tau)
 
     def F(self, C):
         """The error dynamics at the current position and velocity, body-to-nav DCM ``C`` for the bias terms."""
@@ -357,35 +444,54 @@ class EKF:
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
         Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
+        if self.md is None:
+            Q = self.cfg.Q(T)
+        else:
+            a = math.exp(-T / self.md_tau)
+            Phi = _md_transition(Phi, a)
+            Q = _md_noise(self.cfg.Q(T), self.md_sigma, a)
+            self.md *= a
         if self.keep_link:
             self.link = Phi
-        self.P = Phi @ self.P @ Phi.T + self.cfg.Q(T)
+        self.P = Phi @ self.P @ Phi.T + Q
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
 
-    def prior_nis(self, ups):
-        """The NIS each update of ``ups`` would have on its own, before any of them is applied."""
+    def _linearize(self, h, ang, g):
+        z0, H = measurement_jacobian(self.x, h, ang)
+        if self.md is not None:
+            z0 = z0 + g * self.md
+            H = np.column_stack([H, g])
+        return z0, H
+
+    def prior_nis(self, ups, md_rows=None):
+        """The NIS each update of ``ups`` would have on its own, before any of them is applied
+        (``md_rows``: each update's sensitivity to the MD error state, when it is one)."""
         out = []
-        for u in ups:
-            z0, H = measurement_jacobian(self.x, u.h, u.angles)
+        for i, u in enumerate(ups):
+            z0, H = self._linearize(u.h, u.angles, None if md_rows is None else md_rows[i])
             nu = u.z - z0
             nu[u.angles] = wrap_pi(nu[u.angles])
             out.append(float(nu @ np.linalg.solve(H @ self.P @ H.T + u.R, nu)))
         return out
 
-    def update(self, ups, t):
+    def update(self, ups, t, md_rows=None):
+        """Apply the updates ``ups`` stacked (``md_rows``: their sensitivities to the MD error state)."""
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
-        z0, H = measurement_jacobian(self.x, h, ang)
+        z0, H = self._linearize(h, ang, None if md_rows is None else np.concatenate(md_rows))
         nu = z - z0
         nu[ang] = wrap_pi(nu[ang])
         S = H @ self.P @ H.T + R
         Ls = _chol(S, t, name)
         self.innovation = (nu.copy(), S)
         K = np.linalg.solve(Ls.T, np.linalg.solve(Ls, H @ self.P)).T
-        self.x = boxplus(self.x, (K @ nu)[None, :])
-        I_KH = np.eye(N_STATES) - K @ H
+        dx = K @ nu
+        self.x = boxplus(self.x, dx[None, :])
+        if self.md is not None:
+            self.md += dx[N_STATES]
+        I_KH = np.eye(self.P.shape[0]) - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T  # Joseph form
         self.P = 0.5 * (self.P + self.P.T)
         _chol(self.P, t, name)
@@ -443,6 +549,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     next.
     """
     full_cov = full_cov or smooth
+    md_on = _md_setup(filt, meas, smooth)
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth, inflate, gate,
                                  gate_inflate, max_consecutive)
@@ -458,6 +565,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     pending = False
     in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     table = tabulate(meas, epochs, meas.config)
+    if md_on:
+        table, md_g = md_state_table(table, meas, epochs, meas.config)
+        out_md = np.empty((n, 2))
+    ns = filt.P.shape[0]
     out_q = np.empty((n, 4))
     out_v = np.empty((n, 3))
     out_p = np.empty((n, 3))
@@ -465,7 +576,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     out_ba = np.empty((n, 3))
     out_s = np.empty((n, N_STATES))
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
-    out_cov = np.empty((n, N_STATES, N_STATES)) if full_cov else None
+    out_cov = np.empty((n, ns, ns)) if full_cov else None
     mom = ForwardMoments.empty(n, "cross" if isinstance(filt, UKF) else "transition", out_cov) if smooth else None
     filt.keep_link = smooth
     k_prev = k_start
@@ -486,9 +597,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
                 x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
             mom.P_pred[i], mom.link[i] = filt.P, filt.link
         ups = updates_at(table, i, filt.x, origin)
+        md_rows = (lambda us: [md_g[i, KIND_NAMES.index(u.name), :u.z.size] for u in us]) if md_on else None
         if gate is not None and ups:
             kept = []
-            for u, v in zip(ups, filt.prior_nis(ups)):
+            for u, v in zip(ups, filt.prior_nis(ups, md_rows(ups)) if md_on else filt.prior_nis(ups)):
                 c = KIND_NAMES.index(u.name)
                 if v > gate[c] and in_a_row[c] < max_consecutive:
                     out_rej[i, c] = True
@@ -501,7 +613,11 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             ups = kept
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
-        filt.update(ups, meas.t[j])
+        if md_on:
+            filt.update(ups, meas.t[j], md_rows(ups))
+            out_md[i] = filt.md, math.sqrt(filt.P[N_STATES, N_STATES])
+        else:
+            filt.update(ups, meas.t[j])
         if ups:
             for u, v in zip(ups, kind_nis(*filt.innovation, [u.z.size for u in ups])):
                 out_nis[i, KIND_NAMES.index(u.name)] = v
@@ -509,12 +625,29 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             out_cov[i] = filt.P
         x = filt.x
         out_q[i], out_v[i], out_p[i], out_bg[i], out_ba[i] = x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
-        out_s[i] = np.sqrt(np.diag(filt.P))
+        out_s[i] = np.sqrt(np.diag(filt.P)[:N_STATES])
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
     return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov,
-                     rejected=out_rej, moments=mom)
+                     rejected=out_rej, moments=mom, **(_md_out(out_md) if md_on else {}))
+
+
+def _md_setup(filt, meas, smooth):
+    """Add the MD error state to ``filt`` when its configuration asks for it; whether it is on."""
+    if not getattr(filt.cfg, "md_error_state", False):
+        return False
+    if not hasattr(filt, "augment_md"):
+        raise ValueError(f"md_error_state: the {filt.name} filter has no MD error state (ukf and ekf have)")
+    if smooth:
+        raise ValueError("md_error_state: the smoother runs without the MD error state")
+    if filt.md is None:
+        filt.augment_md(meas.config.md_sigma, meas.config.md_corr_time)
+    return True
+
+
+def _md_out(out_md):
+    return {"md": out_md[:, 0].copy(), "md_sigma": out_md[:, 1].copy()}
 
 
 def _check_recovery(inflate, gate, n, gate_inflate=None):
@@ -542,13 +675,21 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     out_rej = np.zeros((n, len(KIND_NAMES)), np.bool_)
     in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     tab = tabulate(meas, epochs, meas.config)
+    md_on = filt.md is not None
+    md_g = np.zeros((0, len(KIND_NAMES), 3))
+    if md_on:
+        tab, md_g = md_state_table(tab, meas, epochs, meas.config)
+    md = np.array([filt.md if md_on else 0.0])
+    md_par = np.array([filt.md_tau, filt.md_sigma]) if md_on else np.zeros(2)
+    out_md = np.empty((n, 2))
+    ns = filt.P.shape[0]
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
     r0, Cen = origin_frame(origin)
     out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
            np.empty((n, N_STATES))]
     counts = np.zeros(len(KIND_NAMES), np.int64)
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
-    out_cov = np.empty((n if full_cov else 0, N_STATES, N_STATES))
+    out_cov = np.empty((n if full_cov else 0, ns, ns))
     mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov)
     pred = (mom.q_pred, mom.v_pred, mom.pos_pred, mom.bg_pred, mom.ba_pred, mom.P_pred, mom.link)
     x = filt.x
@@ -563,7 +704,9 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
             out_cov[sl] if full_cov else out_cov, *(o[sl] for o in pred),
             infl[sl] if inflate is not None else infl, thresholds, g_infl, int(max_consecutive), in_a_row,
-            out_rej[sl])
+            out_rej[sl], md, md_g[sl] if md_on else md_g, md_par, out_md[sl])
+        if md_on:
+            filt.md = float(md[0])
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -574,7 +717,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
     return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None,
-                     rejected=out_rej if gate is not None else None, moments=mom if smooth else None)
+                     rejected=out_rej if gate is not None else None, moments=mom if smooth else None,
+                     **(_md_out(out_md) if md_on else {}))
 
 
 # --------------------------------------------------------------------------

@@ -25,7 +25,8 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
         (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
-        reported position covariance, mwd.filters.consider_md_error)
+        reported position covariance, mwd.filters.consider_md_error), md_error_state (true: the MD error a
+        16th filter state, mwd.updates.md_state_table; needs consider_md_error off)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -66,7 +67,7 @@ _SECTIONS = {
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
-    "filter": ("from_sensors", "consider_md_error", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
+    "filter": ("from_sensors", "consider_md_error", "md_error_state", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
@@ -276,9 +277,11 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error")
-    fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
-                   **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None)))
+    flags = ("from_sensors", "consider_md_error", "md_error_state")
+    with fn.reported():
+        fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
+                       **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
+                                md_error_state=fn["md_error_state"].boolean(None)))
 
     dn = root["date"]
     date = dn.text(DEFAULTS["date"], what="a date YYYY-MM-DD")

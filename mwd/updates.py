@@ -613,3 +613,65 @@ def make_update(name, z, R, origin=None, **params) -> Update:
     aux = np.array([float(params[p]) for p in k.params])
     h = functools.partial(k.model, aux=aux, origin=origin, rows=z.size)
     return Update(name, z, R, h, np.array(k.angles[:z.size], bool))
+
+
+# --------------------------------------------------------------------------
+# the MD error as a filter state
+# --------------------------------------------------------------------------
+
+def md_state_table(table: EpochTable, meas: Measurements, epochs, cfg):
+    """The updates of ``table`` for a filter that carries the MD error as a state, and their sensitivity to it.
+
+    The rig's MD error ``e`` (a Gauss-Markov error of ``cfg.md_sigma`` and
+    ``cfg.md_corr_time``, :func:`mwd.aiding.md_errors`) enters the MD-based
+    updates linearly, ``z = h(x) + g e``, to first order:
+
+    * station coordinates, the path at the measured depth ``MD + e``: ``g = t_s``,
+      the unit tool axis (North, East, TVD) of the station's survey;
+    * CUPT, ``pos - MCM`` with the MCM from the station's coordinates (which carry
+      ``t_s e``) over the measured depth since (where ``e`` cancels), so that the true
+      state gives ``-t_s e`` against the measured zero: ``g = t_s``;
+    * velocity from MD differences over an epoch, ``(e_k - e_(k-1)) / T = -e_k / tau``
+      plus the driving noise: ``g = -1 / tau`` on the along-hole row (body y, or the speed).
+
+    With the MD error a state, the MD part of the station and CUPT noise
+    (:func:`mwd.aiding.mcm_position_sigma`) is the state's. What is left: for a
+    station, ``cfg.position_floor`` per axis (the MCM coordinates' own error); for
+    a CUPT, whose MCM runs from the station over the depth drilled since, the
+    reading noise of the two depths, ``sqrt(2) cfg.md_white`` per axis.
+
+    Parameters
+    ----------
+    table : EpochTable
+        :func:`tabulate` of ``meas`` at ``epochs`` for ``cfg``.
+    meas : mwd.aiding.Measurements
+    epochs : (n,) int array
+    cfg : mwd.aiding.AidingConfig
+
+    Returns
+    -------
+    EpochTable
+        A copy of ``table`` with the station and CUPT noise without the MD error.
+    (n, K, MAX_ROWS) array
+        ``g``, the derivative of each kind's model by the MD error (m/m for
+        positions, 1/s for velocities), zero where a kind has no update.
+    """
+    epochs = np.asarray(epochs, dtype=np.int64)
+    n = epochs.size
+    G = np.zeros((n, N_KINDS, MAX_ROWS))
+    r = table.r.copy()
+    aux = table.aux.copy()
+    s = np.clip(np.asarray(meas.station_id)[epochs], 0, None)
+    t_s = direction_nev(np.asarray(meas.station_inc)[s], np.asarray(meas.station_azi)[s])
+    floor2 = cfg.position_floor ** 2
+    st = table.avail[:, STATION]
+    G[st, STATION] = t_s[st]
+    r[st, STATION] = floor2
+    cu = table.avail[:, CUPT]
+    G[cu, CUPT] = t_s[cu]
+    r[cu, CUPT] = 0.0
+    aux[cu, CUPT, 6] = 0.0  # the MCM's MD sigma
+    aux[cu, CUPT, 7] = math.sqrt(2.0) * cfg.md_white  # in place of the MCM's floor
+    ve = table.avail[:, VELOCITY]
+    G[ve, VELOCITY, 1 if table.rows[VELOCITY] == 3 else 0] = -1.0 / cfg.md_corr_time
+    return EpochTable(table.avail, table.z, r, aux, table.rows, table.angles), G
