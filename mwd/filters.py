@@ -549,7 +549,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     next.
     """
     full_cov = full_cov or smooth
-    md_on = _md_setup(filt, meas, smooth)
+    md_on = _md_setup(filt, meas)
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth, inflate, gate,
                                  gate_inflate, max_consecutive)
@@ -577,7 +577,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     out_s = np.empty((n, N_STATES))
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n, ns, ns)) if full_cov else None
-    mom = ForwardMoments.empty(n, "cross" if isinstance(filt, UKF) else "transition", out_cov) if smooth else None
+    mom = ForwardMoments.empty(n, "cross" if isinstance(filt, UKF) else "transition", out_cov, ns) if smooth else None
     filt.keep_link = smooth
     k_prev = k_start
     counts = {}
@@ -596,6 +596,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             mom.q_pred[i], mom.v_pred[i], mom.pos_pred[i], mom.bg_pred[i], mom.ba_pred[i] = \
                 x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
             mom.P_pred[i], mom.link[i] = filt.P, filt.link
+            if md_on:
+                mom.md_pred[i] = filt.md
         ups = updates_at(table, i, filt.x, origin)
         md_rows = (lambda us: [md_g[i, KIND_NAMES.index(u.name), :u.z.size] for u in us]) if md_on else None
         if gate is not None and ups:
@@ -633,14 +635,12 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
                      rejected=out_rej, moments=mom, **(_md_out(out_md) if md_on else {}))
 
 
-def _md_setup(filt, meas, smooth):
+def _md_setup(filt, meas):
     """Add the MD error state to ``filt`` when its configuration asks for it; whether it is on."""
     if not getattr(filt.cfg, "md_error_state", False):
         return False
     if not hasattr(filt, "augment_md"):
         raise ValueError(f"md_error_state: the {filt.name} filter has no MD error state (ukf and ekf have)")
-    if smooth:
-        raise ValueError("md_error_state: the smoother runs without the MD error state")
     if filt.md is None:
         filt.augment_md(meas.config.md_sigma, meas.config.md_corr_time)
     return True
@@ -680,6 +680,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     if md_on:
         tab, md_g = md_state_table(tab, meas, epochs, meas.config)
     md = np.array([filt.md if md_on else 0.0])
+    md_start = md[0]
     md_par = np.array([filt.md_tau, filt.md_sigma]) if md_on else np.zeros(2)
     out_md = np.empty((n, 2))
     ns = filt.P.shape[0]
@@ -690,7 +691,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     counts = np.zeros(len(KIND_NAMES), np.int64)
     out_nis = np.full((n, len(KIND_NAMES)), np.nan)
     out_cov = np.empty((n if full_cov else 0, ns, ns))
-    mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov)
+    mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov, ns)
     pred = (mom.q_pred, mom.v_pred, mom.pos_pred, mom.bg_pred, mom.ba_pred, mom.P_pred, mom.link)
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
@@ -716,6 +717,9 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
         if progress is not None:
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
+    if smooth and md_on:  # the predicted MD error: the filtered one of the epoch before, decayed over the cycle
+        filt_md = np.r_[md_start, out_md[:-1, 0]]
+        mom.md_pred[:] = filt_md * np.exp(-imu.dt * np.diff(np.r_[k_start, ep_k]) / filt.md_tau)
     return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None,
                      rejected=out_rej if gate is not None else None, moments=mom if smooth else None,
                      **(_md_out(out_md) if md_on else {}))
