@@ -29,6 +29,13 @@ blocks evaluated at the attitude half-way through the cycle, and the
 measurement matrices by central differences of the same measurement
 functions at the estimate; errors are fed back after each update.
 
+MD error state. With ``FilterConfig.md_error_state`` both filters (and the
+compiled EKF loop) carry the rig's MD error as a 16th, additive, error state:
+a first-order Gauss-Markov error of the aiding's ``md_sigma`` and
+``md_corr_time`` that the station, CUPT and velocity models see through their
+sensitivities (:func:`mwd.updates.md_state_table`); :attr:`Estimates.md` and
+:attr:`Estimates.md_sigma` report it, ``sigma`` keeps the 15 navigation states.
+
 A covariance that stops being positive definite raises
 :class:`FilterDivergence` naming the time and the update; nothing is
 silently repaired.
