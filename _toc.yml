@@ -21,6 +21,7 @@ parts:
       - file: book/ch07_2_ins_survey
       - file: book/ch08_harsh_hole
       - file: book/ch08_2_shocks
+      - file: book/ch08_3_heading_while_drilling
   - caption: Back matter
     chapters:
       - file: book/api

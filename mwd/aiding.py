@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
+from . import heading as hwd
 from . import magnetics
 from .kinematics import DRILLING, Reference
 from .survey import direction_nev, dogleg, ratio_factor
@@ -94,6 +95,22 @@ class AidingConfig:
         body z instead of the azimuth.
     outages : tuple of (start, end)
         Communication outages (s): no MD-based update inside them.
+    heading_while_drilling : bool
+        Magnetometer headings while drilling from readings averaged over
+        whole turns of the string (:mod:`mwd.heading`), used as heading
+        updates during the stand.
+    hwd_turns : int
+        Whole turns per averaged heading.
+    hwd_correlation : {"stand", "none"}
+        How the error the headings of a stand share is modelled
+        (:func:`mwd.heading.turn_headings`).
+    hwd_calibrate_stations : bool
+        With ``heading_while_drilling``: the cross-axial biases of both
+        triads measured over the turns of each stand
+        (:func:`mwd.heading.cross_axial_biases`) are taken off the readings
+        of the stop that ends it before its headings are computed, and
+        (with ``heading_sigma_from_sensors``) the stop's heading standard
+        deviation leaves them out.
     vibration_velocity : float
         RMS velocity of the drilling vibration (m/s,
         :func:`vibration_velocity_rms`): the INS integrates it,
@@ -119,6 +136,10 @@ class AidingConfig:
     vertical_inclination: float = 5.0 * DEG
     outages: tuple = ()
     vibration_velocity: float = 0.0
+    heading_while_drilling: bool = False
+    hwd_turns: int = 1
+    hwd_correlation: str = "stand"
+    hwd_calibrate_stations: bool = False
 
     def __post_init__(self):
         for name in ("md_sigma", "md_corr_time", "zupt_sigma", "heading_sigma", "lateral_velocity_sigma",
@@ -130,6 +151,10 @@ class AidingConfig:
             raise ValueError(f"heading_mode: {self.heading_mode!r} must be 'epoch' or 'station'")
         if self.velocity_form not in ("vector", "magnitude"):
             raise ValueError(f"velocity_form: {self.velocity_form!r} must be 'vector' or 'magnitude'")
+        if isinstance(self.hwd_turns, bool) or int(self.hwd_turns) != self.hwd_turns or self.hwd_turns < 1:
+            raise ValueError(f"hwd_turns: {self.hwd_turns!r} must be a whole number of turns, at least 1")
+        if self.hwd_correlation not in ("stand", "none"):
+            raise ValueError(f"hwd_correlation: {self.hwd_correlation!r} must be 'stand' or 'none'")
         for i, w in enumerate(self.outages):
             if len(w) != 2 or not (math.isfinite(w[0]) and math.isfinite(w[1]) and w[1] > w[0]):
                 raise ValueError(f"outages[{i}]: {w!r} must be (start, end) with end > start, in seconds")
@@ -160,7 +185,10 @@ class Measurements:
     sensors averaged over each epoch of a stop (NaN elsewhere) and
     ``epoch_heading_is_bearing`` (m,); ``heading_sigma`` (s,) the standard
     deviation of each station's heading (rad; NaN-free, ``cfg.heading_sigma``
-    unless derived from the sensor model).
+    unless derived from the sensor model); ``hwd_heading`` and ``hwd_sigma``
+    (m,) the heading while drilling used at each epoch and its standard
+    deviation (rad, NaN where none; None unless ``heading_while_drilling``)
+    and ``hwd`` the :class:`mwd.heading.TurnHeadings` they come from.
     """
 
     t: np.ndarray
@@ -183,6 +211,9 @@ class Measurements:
     epoch_heading_is_bearing: np.ndarray = None
     heading_sigma: np.ndarray = None
     config: AidingConfig = field(repr=False, default=None)
+    hwd_heading: np.ndarray = None
+    hwd_sigma: np.ndarray = None
+    hwd: object = field(repr=False, default=None)
 
 
 def md_errors(n, dt, cfg: AidingConfig, rng):
@@ -200,7 +231,8 @@ def mcm_position_sigma(inc1, azi1, inc2, azi2, beta, md_sigma, floor):
 
 
 def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, declination: float, rng,
-                      model=None, temperature=None, calibration_temperature=None) -> Measurements:
+                      model=None, temperature=None, calibration_temperature=None, dtheta=None,
+                      vibration=(0.0, (2.0, 20.0))) -> Measurements:
     """External measurements of a run.
 
     Parameters
@@ -227,6 +259,13 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         Sensor temperature at the reference samples (degC), with
         ``calibration_temperature`` (degC): the accelerometers' temperature
         term of that standard deviation.
+    dtheta : (n, 3) array, optional
+        Measured gyro increments (rad): with ``cfg.heading_while_drilling``
+        the axial one turns the readings back and counts the turns
+        (:func:`mwd.heading.turn_headings`).
+    vibration : (float, (float, float))
+        RMS drilling vibration (m/s^2) and its band (Hz), for the white
+        part of the headings while drilling.
     """
     step = int(round(ref.rate_hz / cfg.update_rate))
     if step < 1 or abs(step - ref.rate_hz / cfg.update_rate) > 1e-9:
@@ -291,8 +330,53 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     t_stop = st.t_start_s.to_numpy()[np.clip(station_id, 0, None)]
     settled = (mode != DRILLING) & (station_id >= 0) & (t - 1.0 / cfg.update_rate >= t_stop + cfg.heading_delay)
     e_head = np.where(settled, e_head, np.nan)
-    return Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
-                        heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, h_sigma, cfg)
+    out = Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
+                       heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, h_sigma, cfg)
+    if cfg.heading_while_drilling:
+        if dtheta is None:
+            raise ValueError("heading_while_drilling: the measured gyro increments (dtheta) are needed")
+        dT = None if temperature is None else 0.5 * (temperature[1:] + temperature[:-1]) - calibration_temperature
+        th = hwd.turn_headings(ref.t[1:], f_b, B_b[1:], np.asarray(dtheta)[:, 1], ref.mode[1:] == DRILLING,
+                               cfg.hwd_turns, declination, k, station_id, model=model, temperature=dT,
+                               vertical_inclination=cfg.vertical_inclination, correlation=cfg.hwd_correlation,
+                               vibration_rms=vibration[0], vibration_band=vibration[1],
+                               heading_sigma=cfg.heading_sigma)
+        out.hwd_heading, out.hwd_sigma = hwd.epoch_table(th, t.size)
+        out.hwd = th
+        if cfg.hwd_calibrate_stations:
+            _calibrate_stations(out, th, ref, f_b, B_b, np.asarray(dtheta)[:, 1], fb_e, bb_e, settled, _heading, cfg,
+                                model, dT)
+    return out
+
+
+def _calibrate_stations(out, th, ref, f_b, B_b, dtheta_y, fb_e, bb_e, settled, heading_of, cfg, model, dT):
+    """The stops' headings (in place in ``out``) from readings less the cross-axial biases of the stand before."""
+    st = ref.stations
+    t_start = st.t_start_s.to_numpy()
+    stand = np.searchsorted(t_start, th.t_end, side="right") - 1
+    for j in range(1, len(st)):
+        win = th.window[stand == j - 1]
+        if not len(win):
+            continue
+        b_f, b_B = hwd.cross_axial_biases(f_b, B_b[1:], dtheta_y, win)
+        sel = settled & (out.station_id == j)
+        if sel.any():
+            h, bear = heading_of(fb_e[sel] - b_f, bb_e[sel] - b_B)
+            out.epoch_heading[sel] = h
+            out.epoch_heading_is_bearing[sel] = bear
+        t0 = t_start[j] + cfg.heading_delay
+        t1 = min(t0 + cfg.heading_average, st.t_end_s.iloc[j] - 1.0)
+        i0, i1 = np.searchsorted(ref.t, [t0, t1])
+        if i1 <= i0 + 1:
+            continue
+        fb = f_b[max(i0 - 1, 0):i1 - 1].mean(axis=0) - b_f
+        bb = B_b[i0:i1].mean(axis=0) - b_B
+        h, bear = heading_of(fb, bb)
+        out.heading[j], out.heading_is_bearing[j] = float(h), bool(bear)
+        if model is not None and cfg.heading_sigma_from_sensors:
+            dt_j = 0.0 if dT is None else float(dT[max(i0 - 1, 0):i1 - 1].mean())
+            sig_s, _ = hwd.turn_heading_sigma(fb[None], bb[None], model, dt_j, cross="each")
+            out.heading_sigma[j] = float(sig_s[0])
 
 
 def vibration_velocity_rms(level, band):

@@ -1424,3 +1424,36 @@ def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
             ax.set_ylabel("hold inclination (deg)")
     fig.colorbar(im, ax=axs, label="azimuth RMS (deg)", shrink=0.9)
     return fig
+
+
+def heading_while_drilling_figure(epochs, labels=None, stops=None):
+    """Azimuth RMS over the draws and the average heading NEES against time, one line per configuration.
+
+    ``epochs``: :func:`mwd.heading.read_results`' per-epoch table (``label``, ``t_s``, ``azimuth_rms_deg``,
+    ``nees_heading`` and its bounds ``nees_heading_lo``/``_hi``); ``labels`` the configurations in order;
+    ``stops`` (s, 2) the connections (s), shaded.
+    """
+    import matplotlib.pyplot as plt
+
+    labels = list(dict.fromkeys(epochs.label)) if labels is None else list(labels)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True, constrained_layout=True)
+    styles = ["-", "--", "-.", ":"]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, lab in enumerate(labels):
+        e = epochs[epochs.label == lab]
+        kw = dict(ls=styles[k % 4], color=colors[k % len(colors)], lw=1.4 if k else 1.0, alpha=0.9, label=lab)
+        ax1.plot(e.t_s / HOUR, e.azimuth_rms_deg, **kw)
+        ax2.semilogy(e.t_s / HOUR, e.nees_heading, **kw)
+    e = epochs[epochs.label == labels[0]]
+    ax2.fill_between(e.t_s / HOUR, e.nees_heading_lo, e.nees_heading_hi, color="0.8", alpha=0.6,
+                     label="95 % bounds")
+    for ax in (ax1, ax2):
+        for a, b in (() if stops is None else stops):
+            ax.axvspan(a / HOUR, b / HOUR, color="0.93", lw=0)
+        ax.grid(alpha=0.3)
+    ax1.set_ylabel("azimuth RMS over the draws (deg)")
+    ax2.set_ylabel("average heading NEES")
+    ax2.set_xlabel("time (h)")
+    ax1.legend(fontsize=8, ncol=2)
+    ax2.legend(fontsize=8, ncol=3)
+    return fig

@@ -13,19 +13,28 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
     name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating)
     plan: a file in data/ (or a path)
     schedule: speed_mps, stop_s, rate_hz, toolface_rate_deg_s, initial_s
-    sensors: preset, terms (list, default all)
+    sensors: preset, terms (list, default all), g_compensation (the gyros' g-sensitivity compensated with the
+        calibrated coefficient, mwd.heading; default false), g_residual (the fraction of the coefficient left after
+        calibration, in [0, 1]; default 0), g_residual_process_noise (the residual's drift as attitude process
+        noise over the time between heading fixes; default true)
     environment: vibration_drilling_mps2, vibration_stationary_mps2, vibration_band_hz [low, high],
         surface_temperature_degc, gradient_degc_per_m, drilling_heating_degc_per_m,
         calibration_temperature_degc, shocks: [{start_s, peak_g, axis (x|y|z),
         duration_s, count, interval_s}]
     aiding: md_sigma_m, zupt_sigma_mps, heading_sigma_deg, update_rate_hz,
         velocity_form (vector|magnitude), heading_mode (epoch|station), heading_per_stop,
-        heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
+        heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...],
+        heading_while_drilling (magnetometer headings from whole turns of the string while drilling, mwd.heading;
+        default false), hwd_window_s (the averaging window, at least one turn at toolface_rate_deg_s, cut to whole
+        turns; default one turn), hwd_correlation (stand|none: the headings of a stand share one systematic error,
+        or none; default stand), hwd_calibrate_stations (the stops' readings less the cross-axial biases the turns
+        of the stand before measured; default false)
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
         (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
-        reported position covariance, mwd.filters.consider_md_error)
+        reported position covariance, mwd.filters.consider_md_error), rotation_noise (gyro-bias process noise
+        where the string starts or stops turning, mwd.heading.rotation_inflation; default false)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -49,7 +58,7 @@ import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
 from . import reduced
-from . import interference, sensors, shocks, smoother, strapdown
+from . import heading, interference, sensors, shocks, smoother, strapdown
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
@@ -59,14 +68,16 @@ _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedu
         "filter", "shock_detection", "magnetics")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
-    "sensors": ("preset", "terms"),
+    "sensors": ("preset", "terms", "g_compensation", "g_residual", "g_residual_process_noise"),
     "environment": ("vibration_drilling_mps2", "vibration_stationary_mps2", "vibration_band_hz",
                     "surface_temperature_degc", "gradient_degc_per_m", "drilling_heating_degc_per_m",
                     "calibration_temperature_degc", "shocks"),
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
-               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
+               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m",
+               "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
-    "filter": ("from_sensors", "consider_md_error", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
+    "filter": ("from_sensors", "consider_md_error", "rotation_noise", "q_vel", "q_att", "q_bg", "q_ba", "q_pos",
+               "alpha"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
@@ -106,6 +117,10 @@ class Scenario:
     shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
     #: drill-string interference, the tool's reference field and the corrections (None: none of them)
     magnetics: interference.MagneticsConfig | None = None
+    #: the gyros' g-sensitivity compensation (:mod:`mwd.heading`; None: none)
+    g_compensation: heading.GCompensation | None = None
+    #: gyro-bias process noise where the string starts or stops turning (:func:`mwd.heading.rotation_inflation`)
+    rotation_noise: bool = False
 
 
 def _given(**kw):
@@ -217,6 +232,15 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         terms = sensors.TERMS
     else:
         terms = tuple(t.choice(sensors.TERMS) for t in sn["terms"].items("a list of error terms"))
+    gcomp = None
+    residual = sn["g_residual"].number(None, nonnegative=True)
+    if residual is not None and residual > 1:
+        sn["g_residual"].fail(f"{residual:g} must be a fraction of the coefficient in [0, 1]")
+    if sn["g_compensation"].boolean(False):
+        with sn["g_compensation"].reported():
+            gcomp = heading.GCompensation(**_given(residual=residual,
+                                                   process_noise=sn["g_residual_process_noise"].boolean(None)))
+            heading.compensation_coefficient(model, gcomp)
 
     en = sec["environment"]
     shock_list = []
@@ -259,7 +283,15 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             heading_mode=an["heading_mode"].choice(("epoch", "station"), None),
             heading_per_stop=an["heading_per_stop"].boolean(None),
             heading_sigma_from_sensors=an["heading_sigma_from_sensors"].boolean(None),
-            cupt_while_drilling=an["cupt_while_drilling"].boolean(None)), outages=_outages(an, t_end))
+            cupt_while_drilling=an["cupt_while_drilling"].boolean(None),
+            heading_while_drilling=an["heading_while_drilling"].boolean(None),
+            hwd_correlation=an["hwd_correlation"].choice(heading.CORRELATIONS, None),
+            hwd_calibrate_stations=an["hwd_calibrate_stations"].boolean(None)), outages=_outages(an, t_end))
+    hw = an["hwd_window_s"]
+    if not hw.missing or acfg.heading_while_drilling:
+        window = hw.number(2 * math.pi / sched.toolface_rate if sched.toolface_rate > 0 else 1.0, positive=True)
+        turns = heading.turns_in_window(window, sched.toolface_rate, hw.where)
+        acfg = replace(acfg, hwd_turns=turns)
 
     ini = sec["initial"]
     pos_err = np.array(ini["position_error_m"].numbers(3, DEFAULTS["position_error_m"], what="[E, N, U] in m"))
@@ -276,9 +308,14 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error")
+    flags = ("from_sensors", "consider_md_error", "rotation_noise")
     fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                    **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None)))
+    if gcomp is not None and gcomp.process_noise and gcomp.residual > 0:
+        # the residual drift over the drilling between two heading fixes: a turn window, or a whole stand
+        gap = (acfg.hwd_turns * 2 * math.pi / sched.toolface_rate if acfg.heading_while_drilling
+               else sched.stand_length / sched.speed)
+        fcfg = replace(fcfg, q_att=heading.g_residual_q_att(fcfg.q_att, heading.residual_drift(model, gcomp), gap))
 
     dn = root["date"]
     date = dn.text(DEFAULTS["date"], what="a date YYYY-MM-DD")
@@ -298,7 +335,8 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
                                                 profile.stations.t_start_s.to_numpy())
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg)
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg, gcomp,
+                    fn["rotation_noise"].boolean(False))
 
 
 def load_scenario(path) -> Scenario:
@@ -384,6 +422,52 @@ def check_filter(filter_name):
         raise ValueError(f"filter: {filter_name!r} must be one of {', '.join(map(repr, FILTERS))}")
 
 
+def measure(scn: Scenario, seed=None, shared=None, timings=None):
+    """What the tool and the rig measure in a run, before any filter: the first part of :func:`run`.
+
+    Returns ``(shared, measured, measurements, field)``: the error-free part
+    (:func:`error_free`, computed unless given), the unit's output
+    (:class:`mwd.sensors.Measured`, g-compensated when the scenario says so),
+    the aiding measurements (:class:`mwd.aiding.Measurements`) and the tool's
+    reference field; :func:`run` with the same seed continues from exactly
+    these. ``timings`` (a dict), when given, gets the seconds of each step.
+    """
+    timings = {} if timings is None else timings
+    seed = scn.seed if seed is None else int(seed)
+    ss = np.random.SeedSequence(seed)
+    s_sensors, s_aiding = ss.spawn(2)
+    t0 = time.perf_counter()
+    shared = error_free(scn) if shared is None else shared
+    well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
+    timings["generation"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mcfg = scn.magnetics
+    measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
+                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
+    if scn.g_compensation is not None:  # the unit's gyros compensated with the calibrated coefficient
+        measured = replace(measured, imu=heading.compensate_g_sensitivity(
+            measured.imu, heading.compensation_coefficient(scn.model, scn.g_compensation)))
+    timings["sensor errors"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    field_ = magnetics.field_at(scn.plan.surface, scn.date)
+    if mcfg is not None and mcfg.reference_errors is not None:
+        # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
+        field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
+    acfg = scn.aiding
+    if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
+        # the filter is told the vibration level of the drilling mode (not the draws)
+        acfg = replace(acfg, vibration_velocity=aiding.vibration_velocity_rms(scn.environment.vibration_drilling,
+                                                                             scn.environment.vibration_band))
+    meas = aiding.make_measurements(ref, measured.imu.f_b, measured.mag, well_m, acfg, field_.declination,
+                                    np.random.default_rng(s_aiding), model=scn.model, temperature=measured.temperature,
+                                    calibration_temperature=scn.environment.calibration_temperature,
+                                    **({"dtheta": measured.imu.dtheta, "vibration": (
+                                        scn.environment.vibration_drilling if "vibration" in scn.terms else 0.0,
+                                        scn.environment.vibration_band)} if acfg.heading_while_drilling else {}))
+    timings["aiding and alignment"] = time.perf_counter() - t0
+    return shared, measured, meas, field_
+
+
 def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_options=None, shared=None,
         full_cov=False, smooth=False) -> Result:
     """Run a scenario with the UKF, the EKF or the reduced-cost UKF (:data:`FILTERS`); ``seed`` overrides the
@@ -399,34 +483,13 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     """
     check_filter(filter_name)
     seed = scn.seed if seed is None else int(seed)
-    ss = np.random.SeedSequence(seed)
-    s_sensors, s_aiding = ss.spawn(2)
     timings = {}
+    shared, measured, meas, field_ = measure(scn, seed, shared, timings)
+    ref = shared.ref
     t0 = time.perf_counter()
-    shared = error_free(scn) if shared is None else shared
-    well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
-    timings["generation"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    mcfg = scn.magnetics
-    measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
-    timings["sensor errors"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    field_ = magnetics.field_at(scn.plan.surface, scn.date)
-    if mcfg is not None and mcfg.reference_errors is not None:
-        # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
-        field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
-    acfg = scn.aiding
-    if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
-        # the filter is told the vibration level of the drilling mode (not the draws)
-        acfg = replace(acfg, vibration_velocity=aiding.vibration_velocity_rms(scn.environment.vibration_drilling,
-                                                                             scn.environment.vibration_band))
-    meas = aiding.make_measurements(ref, measured.imu.f_b, measured.mag, well_m, acfg, field_.declination,
-                                    np.random.default_rng(s_aiding), model=scn.model, temperature=measured.temperature,
-                                    calibration_temperature=scn.environment.calibration_temperature)
     k0 = int(round(scn.alignment_s * ref.rate_hz))
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
-    timings["aiding and alignment"] = time.perf_counter() - t0
+    timings["aiding and alignment"] += time.perf_counter() - t0
     t0 = time.perf_counter()
     filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
@@ -434,6 +497,12 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     det = scn.shock_detection
     if det.active:
         filter_imu, recovery, spans = shock_recovery(scn, measured, meas, k0)
+    if scn.rotation_noise:
+        env = scn.environment
+        extra = heading.rotation_inflation(meas.mode[meas.k > k0], scn.schedule.toolface_rate, scn.model,
+                                           (env.vibration_drilling, env.vibration_stationary)
+                                           if "vibration" in scn.terms else (0.0, 0.0))
+        recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
     consider = scn.filter.consider_md_error
     est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress,
                              full_cov=full_cov or consider == "floor", smooth=smooth, **recovery)

@@ -14,7 +14,9 @@ cupt       3     position minus the MCM position from the last station  drilling
 zupt       3     ENU velocity, zero (eq. 5.10)                          stationary
 station    3     North, East, TVD of the station (MCM, method 1)        stationary, MD
 heading    1     azimuth of the tool axis, or the bearing of body z     stationary,
-                 near vertical (eq. 5.9); an angle                      a heading
+                 near vertical (eq. 5.9); an angle; while drilling      a heading;
+                 the turn-averaged azimuth (:mod:`mwd.heading`)         drilling, a
+                                                                        turn's heading
 =========  ====  =====================================================  ==============
 
 ("MD": no communication outage.) Each :class:`UpdateKind` holds, in one
@@ -365,6 +367,14 @@ def _heading_table(meas, epochs, cfg):
         per_stop = np.bincount(stop_all[every], minlength=int(stop_all.max(initial=0)) + 1)
         r[avail, 0] *= per_stop[stop_all[epochs][avail]]
     aux[avail, 0] = bear[avail]
+    if cfg.heading_while_drilling and meas.hwd_heading is not None:
+        # while drilling: the turn-averaged azimuth (mwd.heading), its variance with the stand's shared error
+        hw = np.asarray(meas.hwd_heading, float)[epochs]
+        more = drilling & np.isfinite(hw)
+        z[more, 0] = hw[more]
+        r[more, 0] = np.asarray(meas.hwd_sigma, float)[epochs][more] ** 2
+        aux[more, 0] = 0.0
+        avail = avail | more
     return avail, z, r, aux
 
 
