@@ -533,6 +533,7 @@ RESULT_JOBS = (
     ("Headings while drilling", "case1_hwd", "ekf", RESULT_RUNS),
     ("g-compensation", "case1_gcomp", "ekf", RESULT_RUNS),
     ("Both", "case1_hwd_gcomp", "ekf", RESULT_RUNS),
+    ("Both, turn headings independent", "case1_hwd_gcomp_independent", "ekf", RESULT_RUNS),
 )
 #: the file in ``data/results`` with one row per draw
 RESULTS_FILE = "heading_while_drilling.csv"
@@ -583,9 +584,13 @@ def job_table(label, name, filt, runs, workers=2):
     return rows, epochs, verdict
 
 
-def write_results(workers=2, jobs=RESULT_JOBS, folder=None):
+def write_results(workers=2, jobs=RESULT_JOBS, folder=None, reuse=True):
     """Run every job of :data:`RESULT_JOBS` and write :data:`RESULTS_FILE` and :data:`EPOCHS_FILE` (atomically)
-    with a header of the package version, each scenario's hash and its heading-NEES verdict."""
+    with a header of the package version, each scenario's hash and its heading-NEES verdict.
+
+    With ``reuse`` a job already in the files with the same scenario hash, package version and number of
+    draws is taken from them instead of being run again.
+    """
     import os  # noqa: PLC0415
 
     import pandas as pd  # noqa: PLC0415
@@ -593,24 +598,36 @@ def write_results(workers=2, jobs=RESULT_JOBS, folder=None):
     from . import __version__, montecarlo, scenarios  # noqa: PLC0415
 
     folder = _results_dir() if folder is None else folder
+    old = None
+    if reuse and (folder / RESULTS_FILE).exists() and (folder / EPOCHS_FILE).exists():
+        meta = _header(folder / RESULTS_FILE)
+        if meta.get("package_version") == __version__:
+            old = meta, *read_results(folder, check=False)
     frames, epoch_frames, head = [], [], [
         "# Monte Carlo draws of chapter 8's heading configurations (mwd.heading.RESULT_JOBS), seeds from 1",
         f"# package_version: {__version__}"]
     for label, name, filt, runs in jobs:
-        rows, epochs, v = job_table(label, name, filt, runs, workers)
+        h = montecarlo.scenario_hash(scenarios.load_scenario(name))
+        if (old is not None and old[0].get(f"scenario_hash {label}") == h and label in old[3].index
+                and int((old[1].label == label).sum()) == runs):
+            rows = old[1][old[1].label == label]
+            epochs = old[2][old[2].label == label]
+            v = old[3].loc[label]
+        else:
+            rows, epochs, v = job_table(label, name, filt, runs, workers)
         frames.append(rows)
         epoch_frames.append(epochs)
-        head.append(f"# scenario_hash {label}: {montecarlo.scenario_hash(scenarios.load_scenario(name))}")
+        head.append(f"# scenario_hash {label}: {h}")
         head.append(f"# nees_heading {label}: " + ", ".join(f"{k}={float(v[k])!r}"
                                                            for k in ("median", "inside", "above", "below", "epochs")))
     folder.mkdir(parents=True, exist_ok=True)
-    for fname, table, lines in ((RESULTS_FILE, pd.concat(frames, ignore_index=True), head),
-                                (EPOCHS_FILE, pd.concat(epoch_frames, ignore_index=True), head[:2])):
+    for fname, table, lines, fmt in ((RESULTS_FILE, pd.concat(frames, ignore_index=True), head, None),
+                                     (EPOCHS_FILE, pd.concat(epoch_frames, ignore_index=True), head[:2], "%.5g")):
         path = folder / fname
         tmp = folder / f".{fname}.{os.getpid()}.tmp"
         with open(tmp, "w", encoding="utf-8") as f:
             f.write("\n".join(lines) + "\n")
-            table.to_csv(f, index=False)
+            table.to_csv(f, index=False, float_format=fmt)  # the per-epoch figure's values to 5 digits
         os.replace(tmp, path)
     return folder / RESULTS_FILE
 
@@ -651,10 +668,9 @@ def read_results(folder=None, check=True):
                 raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was made; "
                                  "run tools/results_hwd.py")
     verdicts = {}
-    for label, *_ in RESULT_JOBS:
-        text = meta.get(f"nees_heading {label}")
-        if text:
-            verdicts[label] = {k: float(v) for k, v in (kv.split("=") for kv in text.split(", "))}
+    for key, text in meta.items():
+        if key.startswith("nees_heading "):
+            verdicts[key.split(" ", 1)[1]] = {k: float(v) for k, v in (kv.split("=") for kv in text.split(", "))}
     return (pd.read_csv(path, comment="#", float_precision="round_trip"),
             pd.read_csv(folder / EPOCHS_FILE, comment="#", float_precision="round_trip"),
             pd.DataFrame(verdicts).T)

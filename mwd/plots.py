@@ -1426,34 +1426,42 @@ def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
     return fig
 
 
-def heading_while_drilling_figure(epochs, labels=None, stops=None):
+def heading_while_drilling_figure(epochs, panels, nees_labels, stops=None, goal_deg=None):
     """Azimuth RMS over the draws and the average heading NEES against time, one line per configuration.
 
     ``epochs``: :func:`mwd.heading.read_results`' per-epoch table (``label``, ``t_s``, ``azimuth_rms_deg``,
-    ``nees_heading`` and its bounds ``nees_heading_lo``/``_hi``); ``labels`` the configurations in order;
-    ``stops`` (s, 2) the connections (s), shaded.
+    ``nees_heading`` and its bounds ``nees_heading_lo``/``_hi``); ``panels`` a list of lists of labels, one
+    azimuth panel each (so that no curve hides another); ``nees_labels`` the configurations of the NEES
+    panel; ``stops`` (s, 2) the connections (s), shaded; ``goal_deg`` a horizontal line on the azimuth panels.
     """
     import matplotlib.pyplot as plt
 
-    labels = list(dict.fromkeys(epochs.label)) if labels is None else list(labels)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True, constrained_layout=True)
+    n = len(panels) + 1
+    fig, axs = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.4), sharex=True, constrained_layout=True)
     styles = ["-", "--", "-.", ":"]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, lab in enumerate(labels):
+    order = list(dict.fromkeys([lab for p in panels for lab in p] + list(nees_labels)))
+    style = {lab: dict(ls=styles[k % 4], color=colors[k % len(colors)], lw=1.2, alpha=0.9, label=lab)
+             for k, lab in enumerate(order)}
+    for ax, labs in zip(axs, panels):
+        for lab in labs:
+            e = epochs[epochs.label == lab]
+            ax.plot(e.t_s / HOUR, e.azimuth_rms_deg, **style[lab])
+        if goal_deg is not None:
+            ax.axhline(goal_deg, color="k", lw=0.8, ls=(0, (1, 3)), label=f"{goal_deg:g} deg")
+        ax.set_ylabel("azimuth RMS (deg)")
+    ax = axs[-1]
+    for lab in nees_labels:
         e = epochs[epochs.label == lab]
-        kw = dict(ls=styles[k % 4], color=colors[k % len(colors)], lw=1.4 if k else 1.0, alpha=0.9, label=lab)
-        ax1.plot(e.t_s / HOUR, e.azimuth_rms_deg, **kw)
-        ax2.semilogy(e.t_s / HOUR, e.nees_heading, **kw)
-    e = epochs[epochs.label == labels[0]]
-    ax2.fill_between(e.t_s / HOUR, e.nees_heading_lo, e.nees_heading_hi, color="0.8", alpha=0.6,
-                     label="95 % bounds")
-    for ax in (ax1, ax2):
+        ax.semilogy(e.t_s / HOUR, e.nees_heading, **style[lab])
+    e = epochs[epochs.label == nees_labels[0]]
+    ax.fill_between(e.t_s / HOUR, e.nees_heading_lo, e.nees_heading_hi, color="0.7", alpha=0.5,
+                    label="95 % bounds")
+    ax.set_ylabel("average heading NEES")
+    ax.set_xlabel("time (h)")
+    for ax in axs:
         for a, b in (() if stops is None else stops):
-            ax.axvspan(a / HOUR, b / HOUR, color="0.93", lw=0)
+            ax.axvspan(a / HOUR, b / HOUR, color="0.94", lw=0)
         ax.grid(alpha=0.3)
-    ax1.set_ylabel("azimuth RMS over the draws (deg)")
-    ax2.set_ylabel("average heading NEES")
-    ax2.set_xlabel("time (h)")
-    ax1.legend(fontsize=8, ncol=2)
-    ax2.legend(fontsize=8, ncol=3)
+        ax.legend(fontsize=8, ncol=3, loc="upper right")
     return fig
