@@ -671,8 +671,8 @@ def read_results(folder=None, check=True):
     for key, text in meta.items():
         if key.startswith("nees_heading "):
             verdicts[key.split(" ", 1)[1]] = {k: float(v) for k, v in (kv.split("=") for kv in text.split(", "))}
-    return (pd.read_csv(path, comment="#", float_precision="round_trip"),
-            pd.read_csv(folder / EPOCHS_FILE, comment="#", float_precision="round_trip"),
+    return (pd.read_csv(path, comment="#"),
+            pd.read_csv(folder / EPOCHS_FILE, comment="#"),
             pd.DataFrame(verdicts).T)
 
 
