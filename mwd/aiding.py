@@ -99,6 +99,11 @@ class AidingConfig:
         :func:`vibration_velocity_rms`): the INS integrates it,
         depth-based aiding never sees it, so it is added to the velocity
         updates' noise while drilling.
+    station_coordinates : {"truth", "survey"}
+        ``"truth"`` (the thesis): the station CUPT and the between-station
+        CUPT start from the true path at the measured depth. ``"survey"``:
+        from the minimum-curvature chain of the tool's own station surveys
+        (:mod:`mwd.survey_mode`), nothing of the true path.
     """
 
     md_sigma: float = 0.2
@@ -119,8 +124,11 @@ class AidingConfig:
     vertical_inclination: float = 5.0 * DEG
     outages: tuple = ()
     vibration_velocity: float = 0.0
+    station_coordinates: str = "truth"
 
     def __post_init__(self):
+        if self.station_coordinates not in ("truth", "survey"):
+            raise ValueError(f"station_coordinates: {self.station_coordinates!r} must be 'truth' or 'survey'")
         for name in ("md_sigma", "md_corr_time", "zupt_sigma", "heading_sigma", "lateral_velocity_sigma",
                      "position_floor", "update_rate", "heading_average"):
             v = getattr(self, name)
@@ -183,6 +191,9 @@ class Measurements:
     epoch_heading_is_bearing: np.ndarray = None
     heading_sigma: np.ndarray = None
     config: AidingConfig = field(repr=False, default=None)
+    #: the chain of the tool's own station surveys the filter loops fill in (:class:`mwd.survey_mode.SurveyChain`;
+    #: None: the station coordinates above are final)
+    survey: object = field(repr=False, default=None)
 
 
 def md_errors(n, dt, cfg: AidingConfig, rng):

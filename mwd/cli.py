@@ -420,8 +420,9 @@ def build_parser():
     mc = sub.add_parser("montecarlo", help="many draws of a scenario (Dask): RMS spread, NEES and NIS")
     mc.add_argument("file", help="scenario YAML (or a name such as case1)")
     mc.add_argument("--runs", type=int, required=True, help="number of draws N")
-    mc.add_argument("--filter", choices=scenarios.FILTERS, default="ukf",
-                    help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf)")
+    mc.add_argument("--filter", choices=scenarios.FILTERS + (scenarios.STATIONS_ONLY,), default="ukf",
+                    help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf); "
+                         "mwd-stations: the station-only MWD survey on the same draws")
     mc.add_argument("--first-seed", type=_seed_number, default=1, help="seed of the first draw (default 1)")
     mc.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
     mc.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:8786)")

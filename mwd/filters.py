@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _ekf, attitude, earth
+from . import _ekf, attitude, earth, survey_mode
 from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, tool_angles_batch
 from .aiding import Measurements
 from .smoother import ForwardMoments, cross_covariance
@@ -470,7 +470,11 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     filt.keep_link = smooth
     k_prev = k_start
     counts = {}
+    chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
+    cuts = set() if chain is None else set(chain.cuts(epochs))
     for i, j in enumerate(epochs):
+        if i in cuts:
+            chain.before(i, epochs, filt.x.q[0], table)
         k = meas.k[j]
         # increments k_prev .. k-1 take the state from sample k_prev to sample k
         pd = (imu.dtheta[k_prev - 1], imu.dv[k_prev - 1]) if k_prev > 0 else (np.zeros(3), np.zeros(3))
@@ -554,8 +558,10 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
     k_prev = k_start
-    for a in range(0, n, EKF_CHUNK):
-        b = min(a + EKF_CHUNK, n)
+    chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
+    for a, b in survey_mode.chunk_ranges(n, EKF_CHUNK, chain, epochs):
+        if chain is not None:
+            chain.before(a, epochs, x.q[0], tab)
         sl = slice(a, b)
         j_bad, _stage = _ekf.ekf_run(
             x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],

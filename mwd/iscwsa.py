@@ -411,6 +411,37 @@ def _draw(model, n_draws, n, rng):
     return draws
 
 
+def axis_offsets(inc, tf, total):
+    """High-side and right-side angles (rad) by which sag and misalignment turn the sensor axis off the hole's.
+
+    ``inc`` (..., n) the hole's inclination and ``tf`` the gravity toolface (rad); ``total(weighting)``
+    the sum of the drawn terms of one weighting family (rad; zero for a family the model lacks):
+    ``SAGE sin(I)^(1/4) + XYM1 |sin I| + |cos I| (XYM3 cos T + XYM4 sin T)`` to the high side and
+    ``-XYM2 sin I + |cos I| (-XYM3 sin T + XYM4 cos T)`` to the right. Returns ``(d_high, d_right)``.
+    """
+    si, ci = np.sin(inc), np.cos(inc)
+    ct, st = np.cos(tf), np.sin(tf)
+    d_high = (total("SAGE") * np.abs(si) ** 0.25 + total("XYM1") * np.abs(si)
+              + np.abs(ci) * (total("XYM3") * ct + total("XYM4") * st))
+    d_right = -total("XYM2") * si + np.abs(ci) * (-total("XYM3") * st + total("XYM4") * ct)
+    return d_high, d_right
+
+
+def tilted_axis(inc, azi, d_high, d_right):
+    """Inclination and azimuth (rad) of the axis turned by ``d_high`` to the high side and ``d_right`` to the
+    right of the direction ``inc``, ``azi`` (rad, broadcasting): the sensor axis of :func:`axis_offsets`."""
+    t, h, r = borehole_frame_nev(inc, azi)
+    t_s = t + d_high[..., None] * h + d_right[..., None] * r
+    t_s /= np.linalg.norm(t_s, axis=-1, keepdims=True)
+    return inc_azi_from_direction(t_s, azi)
+
+
+def measured_depth(md, tvd, total):
+    """The measured depth with the depth terms (m): ``MD + DREF + DSF MD + DST MD TVD``; ``md``, ``tvd`` (m)
+    true, ``total(weighting)`` as in :func:`axis_offsets` (m, 1, 1/m)."""
+    return md + total("DREF") + total("DSF") * md + total("DST") * md * tvd
+
+
 def simulate_stations(md, inc, azi, field: MagneticField, model: ErrorModel, n_draws=500, rng=None,
                       toolface=None, tie_on=(0.0, 0.0, 0.0), tvd=None, g=G_MODEL) -> StationDraws:
     """Monte Carlo of a station-only MWD survey of a well with the terms of ``model``.
@@ -475,15 +506,10 @@ def simulate_stations(md, inc, azi, field: MagneticField, model: ErrorModel, n_d
         return out
 
     # 1. the sensor axis: sag and misalignment turn it away from the hole's axis
-    si, ci = np.sin(inc), np.cos(inc)
-    ct, st = np.cos(tf), np.sin(tf)
-    d_high = (total("SAGE") * np.abs(si) ** 0.25 + total("XYM1") * np.abs(si)
-              + np.abs(ci) * (total("XYM3") * ct + total("XYM4") * st))
-    d_right = -total("XYM2") * si + np.abs(ci) * (-total("XYM3") * st + total("XYM4") * ct)
+    si = np.sin(inc)
+    d_high, d_right = axis_offsets(inc, tf, total)
     t, h, r = borehole_frame_nev(inc, azi)
-    t_s = t + d_high[..., None] * h + d_right[..., None] * r
-    t_s /= np.linalg.norm(t_s, axis=-1, keepdims=True)
-    inc_s, azi_s = inc_azi_from_direction(t_s, azi)
+    inc_s, azi_s = tilted_axis(inc, azi, d_high, d_right)
 
     # 2. the readings of a tool at that attitude in the true field, corrupted by the sensor terms
     f_b, B_b = sensor_readings(inc_s, azi_s, tf, field, g)
@@ -501,7 +527,7 @@ def simulate_stations(md, inc, azi, field: MagneticField, model: ErrorModel, n_d
     azi_m = wrap_2pi(azi_mag + dec_used)
 
     # 4. the measured depth
-    md_m = md + total("DREF") + total("DSF") * md + total("DST") * md * tvd
+    md_m = measured_depth(md, tvd, total)
     md_m = np.broadcast_to(md_m, (n_draws, n))
 
     # 5. minimum curvature from the tie-on, moved along the hole by the first station's depth error (at a

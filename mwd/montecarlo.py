@@ -65,7 +65,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import __version__, attitude, consistency, filters, metrics, scenarios, sensors
+from . import __version__, attitude, consistency, filters, metrics, scenarios, sensors, survey_mode
 from .filters import N_STATES, STATE_NAMES
 from .updates import KIND_NAMES, KINDS
 from .units import wrap_pi
@@ -219,9 +219,15 @@ def draw(scn, filter_name, seed, shared=None):
     """
     t0 = time.perf_counter()
     shared = scenarios.error_free(scn) if shared is None else shared
+    if filter_name == scenarios.STATIONS_ONLY:  # the station-only MWD survey of the same draws
+        row, stations = survey_mode.stations_draw(scn, seed, shared)
+        row.update(time_s=time.perf_counter() - t0, peak_memory_mb=_peak_memory_mb())
+        return row, stations
+    survey = scn.aiding.station_coordinates == "survey"
     row = {"seed": int(seed)}
     try:
-        res = scenarios.run(scn, filter_name, seed=seed, shared=shared, full_cov=True)
+        res = scenarios.run(scn, filter_name, seed=seed, shared=shared, full_cov=True,
+                            smooth=survey and filter_name in ("ukf", "ekf"))
     except filters.FilterDivergence as exc:
         row.update({c: np.nan for c in metrics.RMS_COLUMNS})
         for kname in KIND_NAMES:
@@ -275,6 +281,8 @@ def draw(scn, filter_name, seed, shared=None):
             out[f"nees_{g}"] = consistency.nees(err, cov, idx)
     for i, kname in enumerate(KIND_NAMES):
         out[f"nis_{kname}"] = est.nis[j, i]
+    if survey:  # the surveys at TD: the INS's forward and smoothed ones (mwd.survey_mode)
+        row.update(survey_mode.td_row(survey_mode.survey_result(res, ("forward", "smoothed"))))
     row.update(positive_definite=True, divergence="", time_s=time.perf_counter() - t0,
                peak_memory_mb=_peak_memory_mb())
     return row, pd.DataFrame(out)
@@ -381,7 +389,8 @@ def read_results(out):
     ep = [pd.read_parquet(out / "epochs" / s) for s in seeds]
     epochs = pd.concat(ep, ignore_index=True) if ep else _empty_epochs()
     draws = draws.sort_values("seed", kind="stable").reset_index(drop=True)
-    epochs = epochs.sort_values(["seed", "t_s"], kind="stable").reset_index(drop=True)
+    # an INS job's kept epochs by time; a station-only survey's rows (mwd.survey_mode.station_rows) by station
+    epochs = epochs.sort_values(["seed", "t_s" if "t_s" in epochs else "station"], kind="stable").reset_index(drop=True)
     return draws, epochs
 
 
@@ -450,7 +459,8 @@ def run_draws(scn, filter_name, seeds, workers=None, scheduler=None, on_result=N
     list of (row, epochs)
         In the order of ``seeds``.
     """
-    scenarios.check_filter(filter_name)
+    if filter_name != scenarios.STATIONS_ONLY:
+        scenarios.check_filter(filter_name)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
                                 or workers < 1):
         raise ValueError(f"workers: {workers!r} must be a whole number, at least 1")
@@ -583,6 +593,10 @@ def summary_text(draws, epochs, scn, filter_name) -> str:
     n = len(draws)
     bad = draws[~draws.positive_definite.astype(bool)]
     lines = [f"{scn.name} ({filter_name.upper()}): {n} draws, seeds {int(draws.seed.min())}-{int(draws.seed.max())}"]
+    if filter_name == scenarios.STATIONS_ONLY or "forward_err_n" in draws:
+        lines += ["", survey_mode.summary_table(draws).to_string(float_format=lambda v: f"{v:.3f}")]
+    if filter_name == scenarios.STATIONS_ONLY:
+        return "\n".join(lines) + "\n"
     if len(bad) < n:
         lines += ["", "RMS errors over the draws (m, m/s, deg):",
                   rms_summary(draws).to_string(float_format=lambda v: f"{v:.3f}")]

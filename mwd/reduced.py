@@ -69,6 +69,7 @@ import numpy as np
 
 from ._kernels import reduced as _kr
 from .filters import N_STATES, Estimates, FilterDivergence, merwe_weights
+from .survey_mode import chunk_ranges
 from .updates import KIND_NAMES, origin_frame, tabulate
 
 #: the ways the covariance crosses a filter cycle
@@ -126,8 +127,10 @@ class ReducedUKF:
         ep_k = meas.k[epochs].astype(np.int64)
         k_prev = k_start
         mode = PREDICTIONS[self.prediction]
-        for a in range(0, n, CHUNK):
-            b = min(a + CHUNK, n)
+        chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
+        for a, b in chunk_ranges(n, CHUNK, chain, epochs):
+            if chain is not None:
+                chain.before(a, epochs, x.q[0], tab)
             sl = slice(a, b)
             j_bad, stage = _kr.reduced_run(
                 mode, x.q, x.v, x.pos, x.bg, x.ba, self.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],

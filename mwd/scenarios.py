@@ -49,14 +49,14 @@ import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
 from . import reduced
-from . import interference, sensors, shocks, smoother, strapdown
+from . import interference, sensors, shocks, smoother, strapdown, survey_mode
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
 from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter", "shock_detection", "magnetics")
+        "filter", "shock_detection", "magnetics", "survey")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms"),
@@ -64,7 +64,8 @@ _SECTIONS = {
                     "surface_temperature_degc", "gradient_degc_per_m", "drilling_heating_degc_per_m",
                     "calibration_temperature_degc", "shocks"),
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
-               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m"),
+               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m",
+               "station_coordinates"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "q_vel", "q_att", "q_bg", "q_ba", "q_pos", "alpha"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
@@ -106,6 +107,9 @@ class Scenario:
     shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
     #: drill-string interference, the tool's reference field and the corrections (None: none of them)
     magnetics: interference.MagneticsConfig | None = None
+    #: the shared survey errors of ``aiding.station_coordinates: survey`` (:mod:`mwd.survey_mode`; None: the
+    #: defaults of :class:`mwd.survey_mode.SurveyConfig`)
+    survey: survey_mode.SurveyConfig | None = None
 
 
 def _given(**kw):
@@ -259,7 +263,9 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             heading_mode=an["heading_mode"].choice(("epoch", "station"), None),
             heading_per_stop=an["heading_per_stop"].boolean(None),
             heading_sigma_from_sensors=an["heading_sigma_from_sensors"].boolean(None),
-            cupt_while_drilling=an["cupt_while_drilling"].boolean(None)), outages=_outages(an, t_end))
+            cupt_while_drilling=an["cupt_while_drilling"].boolean(None),
+            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None)),
+            outages=_outages(an, t_end))
 
     ini = sec["initial"]
     pos_err = np.array(ini["position_error_m"].numbers(3, DEFAULTS["position_error_m"], what="[E, N, U] in m"))
@@ -297,8 +303,9 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     if not root["magnetics"].missing:
         mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
                                                 profile.stations.t_start_s.to_numpy())
+    scfg = None if root["survey"].missing else survey_mode.survey_from_node(root["survey"])
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
-                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg)
+                    alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg, scfg)
 
 
 def load_scenario(path) -> Scenario:
@@ -378,6 +385,10 @@ FILTERS = ("ukf", "ekf", "ukf-reduced")
 _FILTER_CLASSES = {"ukf": filters.UKF, "ekf": filters.EKF, "ukf-reduced": reduced.ReducedUKF}
 
 
+#: the station-only MWD survey as a :func:`run` choice: the draws of a run without any filter
+STATIONS_ONLY = "mwd-stations"
+
+
 def check_filter(filter_name):
     """ValueError naming ``filter_name`` unless it is one of :data:`FILTERS`."""
     if filter_name not in FILTERS:
@@ -397,7 +408,9 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     the definitive estimates of the Rauch-Tung-Striebel smoother (:mod:`mwd.smoother`)
     in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same.
     """
-    check_filter(filter_name)
+    stations_only = filter_name == STATIONS_ONLY
+    if not stations_only:
+        check_filter(filter_name)
     seed = scn.seed if seed is None else int(seed)
     ss = np.random.SeedSequence(seed)
     s_sensors, s_aiding = ss.spawn(2)
@@ -408,14 +421,22 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     mcfg = scn.magnetics
+    itf = None if mcfg is None else mcfg.interference
+    survey = scn.aiding.station_coordinates == "survey" or stations_only
+    if survey:  # the errors every magnetic survey shares, one draw per run (mwd.survey_mode)
+        sdraw = survey_mode.draw_shared(scn.survey or survey_mode.SurveyConfig(), len(ref.stations),
+                                        magnetics.field_at(scn.plan.surface, scn.date), seed)
+        itf = sdraw.interference(itf)
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference)
+                               mag_ideal=mag_ideal, interference=itf)
     timings["sensor errors"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     field_ = magnetics.field_at(scn.plan.surface, scn.date)
     if mcfg is not None and mcfg.reference_errors is not None:
         # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
         field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
+    if survey:
+        field_ = sdraw.reference(field_)
     acfg = scn.aiding
     if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
         # the filter is told the vibration level of the drilling mode (not the draws)
@@ -426,7 +447,11 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
                                     calibration_temperature=scn.environment.calibration_temperature)
     k0 = int(round(scn.alignment_s * ref.rate_hz))
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
+    if survey:  # the station coordinates from the tool's own surveys, filled in by the filter loop
+        meas = survey_mode.apply(meas, ref, sdraw, well_m, x0, acfg)
     timings["aiding and alignment"] = time.perf_counter() - t0
+    if stations_only:  # the station-only MWD survey of these draws (mwd.survey_mode.mwd_from_run): no filter
+        return Result(scn, filter_name, seed, ref, measured, meas, None, None, None, timings, reference_field=field_)
     t0 = time.perf_counter()
     filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]

@@ -1,0 +1,188 @@
+"""Survey mode (``aiding.station_coordinates: survey``, mwd.survey_mode): no reference reaches the aiding, the
+depth and reference terms carry the ISCWSA magnitudes, the station-only MWD survey shares the INS's draws."""
+
+import math
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+from mwd import iscwsa, montecarlo, scenarios, survey_mode
+from mwd.magnetics import field_at
+from mwd.paths import DATA_DIR
+from mwd.survey import Survey
+from mwd.units import DEG
+
+SCENARIO = "case1_survey"
+
+
+@pytest.fixture(scope="module")
+def scn():
+    return scenarios.load_scenario(SCENARIO)
+
+
+@pytest.fixture(scope="module")
+def shared(scn):
+    return scenarios.error_free(scn)
+
+
+@pytest.fixture(scope="module")
+def run(scn, shared):
+    return scenarios.run(scn, "ekf", seed=3, shared=shared, full_cov=True, smooth=True)
+
+
+def test_default_is_truth_and_cases_keep_it():
+    assert scenarios.load_scenario("case1").aiding.station_coordinates == "truth"
+    assert scenarios.load_scenario("case1").survey is None
+    for name in ("case1_survey", "case3_survey", "j_well_survey"):
+        s = scenarios.load_scenario(name)
+        assert s.aiding.station_coordinates == "survey"
+        assert s.survey.terms == survey_mode.SHARED_GROUPS
+
+
+def test_chunks_without_a_chain_are_the_plain_ones():
+    assert survey_mode.chunk_ranges(4500, 2000) == [(0, 2000), (2000, 4000), (4000, 4500)]
+
+
+def test_no_reference_reaches_the_aiding(scn, shared, run):
+    # the measurements the filter starts from hold no station coordinate, survey or sigma of the true path
+    meas = run.measurements
+    chain = meas.survey
+    assert chain is not None
+    assert np.isnan(meas.station_pos).all() and np.isnan(meas.station_inc).all()
+    assert np.isnan(meas.station_sigma).all()
+    # a different true path below the tie-on (the azimuths turned by 20 deg): the filter's run is the same,
+    # bit for bit, because only the tie-on of the path is read
+    w = shared.well_m
+    other = replace(w, azi=np.mod(w.azi + np.where(w.md > w.md[0], 20 * DEG, 0.0), 2 * np.pi))
+    assert isinstance(other, Survey) and not np.array_equal(other.azi, w.azi)
+    alt = replace(shared, well_m=other)
+    res2 = scenarios.run(scn, "ekf", seed=3, shared=alt, full_cov=True, smooth=True)
+    np.testing.assert_array_equal(res2.estimates.pos, run.estimates.pos)
+    np.testing.assert_array_equal(res2.estimates.q, run.estimates.q)
+    # and in truth mode the same change does move the filter
+    truth = replace(scn, aiding=replace(scn.aiding, station_coordinates="truth"))
+    a = scenarios.run(truth, "ekf", seed=3, shared=shared)
+    b = scenarios.run(truth, "ekf", seed=3, shared=alt)
+    assert not np.array_equal(a.estimates.pos, b.estimates.pos)
+
+
+def test_cupt_is_the_chain_of_the_filters_own_stations(scn, run):
+    meas, est = run.measurements, run.estimates
+    chain = meas.survey
+    k0 = int(round(scn.alignment_s * run.ref.rate_hz))
+    epochs = np.nonzero(meas.k > k0)[0]
+    idx = chain.survey_epochs(epochs)
+    inc, azi, pos = chain.listing(est.q[idx])
+    done = np.isfinite(chain.inc)  # every station but the last (its survey ends the run)
+    assert done[:-1].all()
+    np.testing.assert_array_equal(chain.inc[done], inc[done])
+    np.testing.assert_array_equal(chain.pos[done], pos[done])
+    # the chain is minimum curvature from the tie-on through those surveys, as mwd.iscwsa computes it
+    start = chain.tie + (meas.station_md[0] - chain.tie_md) * np.array(
+        [math.sin(inc[0]) * math.cos(azi[0]), math.sin(inc[0]) * math.sin(azi[0]), math.cos(inc[0])])
+    np.testing.assert_allclose(pos, iscwsa.mcm_positions(meas.station_md, inc, azi, start), atol=1e-9)
+
+
+def test_attitude_cross_covariance_diagonal(run):
+    est, meas = run.estimates, run.measurements
+    k0 = int(round(run.scenario.alignment_s * run.ref.rate_hz))
+    idx = meas.survey.survey_epochs(np.nonzero(meas.k > k0)[0])[:6]
+    C = survey_mode.attitude_cross_covariance(est.moments, idx)
+    for a, i in enumerate(idx):
+        np.testing.assert_allclose(C[a, a], est.cov[i, 6:9, 6:9], rtol=1e-12)
+    np.testing.assert_allclose(C[1, 4], C[4, 1].T)
+    Cs = survey_mode.attitude_cross_covariance(est.moments, idx, run.smoothed.cov)
+    for a, i in enumerate(idx):
+        np.testing.assert_allclose(Cs[a, a], run.smoothed.cov[i, 6:9, 6:9], rtol=1e-12)
+
+
+def test_depth_terms_have_the_iscwsa_magnitudes():
+    # ISCWSA MWD Rev5.11 as welleng 0.30 prints it (welleng/errors/tool_codes/ISCWSA MWD Rev5.11.yaml):
+    # DRFR 0.35 m (random), DSFS 0.00056 (systematic), DSTG 2.5e-7 1/m (global)
+    model = iscwsa.load_error_model("ISCWSA MWD Rev5.11")
+    mags = {t.name: t.magnitude for t in model.terms}
+    assert (mags["DRFR"], mags["DSFS"], mags["DSTG"]) == (0.35, 0.00056, 2.5e-07)
+    cfg = survey_mode.SurveyConfig(terms=("depth",))
+    f = field_at(scenarios.load_scenario("case1").plan.surface, "2018-01-01")
+    md, tvd = np.array([100.0, 1000.0]), np.array([100.0, 800.0])
+    e = np.array([survey_mode.draw_shared(cfg, 2, f, s).depth_error(md, tvd, np.array([0, 1]))
+                  for s in range(3000)])
+    want = np.sqrt(0.35**2 + (0.00056 * md) ** 2 + (2.5e-7 * md * tvd) ** 2)
+    np.testing.assert_allclose(e.std(axis=0), want, rtol=0.06)
+    # the reference error is per station, the scale and stretch per run: the difference of two stations
+    d = e[:, 1] - e[:, 0]
+    want_d = np.sqrt(2 * 0.35**2 + (0.00056 * 900) ** 2 + (2.5e-7 * (1000 * 800 - 100 * 100)) ** 2)
+    assert abs(d.std() / want_d - 1) < 0.06
+
+
+def test_declination_and_axial_interference_magnitudes():
+    model = iscwsa.load_error_model("ISCWSA MWD Rev5.11")
+    f = field_at(scenarios.load_scenario("case1").plan.surface, "2018-01-01")
+    draws = [survey_mode.draw_shared(survey_mode.SurveyConfig(), 5, f, s) for s in range(2000)]
+    run_terms = [t for t in model.terms if t.group == "declination" and not t.per_station]
+    want = math.sqrt(sum((t.magnitude / (f.horizontal if t.weighting == "DBH" else 1.0)) ** 2 for t in run_terms))
+    got = np.std([d.declination_run for d in draws])
+    assert abs(got / want - 1) < 0.06
+    assert abs(np.std([d.amil for d in draws]) / 220.0 - 1) < 0.06  # AMIL 220 nT
+    # a group switched off draws nothing
+    off = survey_mode.draw_shared(survey_mode.SurveyConfig(terms=("depth",)), 5, f, 1)
+    assert off.declination_run == 0.0 and off.amil == 0.0
+
+
+def test_mwd_stations_share_the_draws_of_the_ins(scn, shared, run):
+    # the station-only MWD survey of seed 3 alone equals the one computed from the INS run of seed 3
+    row, st = survey_mode.stations_draw(scn, 3, shared)
+    sr = survey_mode.survey_result(run, ("stations",))
+    inc, azi, pos, cov = sr.solutions["stations"]
+    np.testing.assert_array_equal(st.err_n.to_numpy(), pos[:, 0] - sr.truth[:, 0])
+    # and as a Monte Carlo filter choice, the same row
+    mrow, _ = montecarlo.draw(scn, "mwd-stations", 3, shared)
+    for c in ("stations_err_n", "stations_err_e", "stations_err_v"):
+        assert mrow[c] == row[c]
+    # another seed draws other errors
+    row4, _ = survey_mode.stations_draw(scn, 4, shared)
+    assert row4["stations_err_n"] != row["stations_err_n"]
+
+
+def _case1_dict(**aiding):
+    d = yaml.safe_load((DATA_DIR / "scenarios" / "case1.yaml").read_text())
+    d["aiding"].update(aiding)
+    return d
+
+
+def test_bad_station_coordinates_names_file_key_value():
+    with pytest.raises(ValueError) as e:
+        scenarios.scenario_from_dict(_case1_dict(station_coordinates="maybe"), source="x.yaml")
+    msg = str(e.value)
+    assert "x.yaml" in msg and "station_coordinates" in msg and "maybe" in msg
+    d = _case1_dict()
+    d["survey"] = {"terms": ["declination", "tides"]}
+    with pytest.raises(ValueError, match="tides"):
+        scenarios.scenario_from_dict(d, source="y.yaml")
+
+
+def test_cli_bad_station_coordinates_exits_2(tmp_path):
+    p = tmp_path / "bad.yaml"
+    d = _case1_dict(station_coordinates="maybe")
+    d["plan"] = str(DATA_DIR / d["plan"])
+    p.write_text(yaml.safe_dump(d))
+    r = subprocess.run([sys.executable, "-m", "mwd", "simulate", str(p), "--filter", "ekf"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if "compiling" not in ln]
+    assert len(lines) == 1 and "station_coordinates" in lines[0] and "maybe" in lines[0]
+
+
+def test_results_cache_reruns_one_draw_bit_for_bit(scn, shared):
+    td, st, stamp = survey_mode.read_results("case1_survey")
+    assert stamp["scenario_hash"] == montecarlo.scenario_hash(scn)
+    row, stations = survey_mode.survey_draw(scn, 1, shared)
+    first = td[td.seed == 1].iloc[0]
+    for c, v in row.items():
+        assert first[c] == v, c
+    got = st[st.seed == 1].reset_index(drop=True)
+    np.testing.assert_array_equal(got.err_n.to_numpy(), stations.err_n.to_numpy().astype(np.float32))

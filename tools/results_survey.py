@@ -1,0 +1,32 @@
+"""Regenerate data/results/survey_*.parquet: the Monte Carlo draws of chapter 7.3 (survey mode).
+
+    .venv/bin/python tools/results_survey.py [--name case1_survey] [--runs N] [--parts DIR]
+
+Each configuration of mwd.survey_mode.RESULT_JOBS runs its draws one after the other (seeds from 1): one
+INS run with the smoother per draw, and the station-only MWD survey of the same draws
+(mwd.survey_mode.survey_draw). Finished draws are kept in --parts, so an interrupted job resumes.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from mwd import survey_mode  # noqa: E402
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--name", action="append", help="configuration(s) of RESULT_JOBS (default all)")
+    ap.add_argument("--runs", type=int, help="number of draws (default the job's)")
+    ap.add_argument("--parts", help="folder keeping each finished draw (default _build/results_survey/<name>)")
+    args = ap.parse_args(argv)
+    for name in args.name or list(survey_mode.RESULT_JOBS):
+        path = survey_mode.write_results(name, args.runs, args.parts,
+                                         progress=lambda i, n: print(f"{name}: draw {i}/{n}", flush=True))
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
