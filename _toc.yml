@@ -19,6 +19,7 @@ parts:
       - file: book/ch06_conclusions
       - file: book/ch07_1_survey_baseline
       - file: book/ch07_2_ins_survey
+      - file: book/ch07_3_ins_vs_mwd
       - file: book/ch08_harsh_hole
       - file: book/ch08_2_shocks
   - caption: Back matter

@@ -1424,3 +1424,62 @@ def interference_map(maps, inc_deg, azi_mag_deg, labels=None, vmax=2.0):
             ax.set_ylabel("hold inclination (deg)")
     fig.colorbar(im, ax=axs, label="azimuth RMS (deg)", shrink=0.9)
     return fig
+
+
+def survey_methods_scatter_figure(errors, covariances):
+    """TD horizontal errors of each survey method with the 95 % ellipse of its mean reported covariance.
+
+    ``errors`` maps a method's label to its draws' North, East errors (d, 2) (m); ``covariances`` maps the
+    same labels to reported horizontal covariances (d, 2, 2) or (2, 2) (m^2): the ellipse drawn is that of
+    their mean, and the label gets the share of draws inside their own (per-draw) ellipse. One panel per
+    method, on common axes.
+    """
+    import matplotlib.pyplot as plt
+
+    from .iscwsa import K95_2D
+
+    labels = list(errors)
+    fig, axs = plt.subplots(1, len(labels), figsize=(3.2 * len(labels), 3.6), sharex=True, sharey=True,
+                            squeeze=False)
+    u = np.linspace(0, 2 * np.pi, 200)
+    for k, (ax, label) in enumerate(zip(axs[0], labels)):
+        e = np.asarray(errors[label], float)
+        c = np.asarray(covariances[label], float)
+        c_all = np.broadcast_to(c, (e.shape[0], 2, 2)) if c.ndim == 2 else c
+        q = np.einsum("di,dij,dj->d", e, np.linalg.inv(c_all), e)
+        share = float(np.mean(q <= K95_2D ** 2))
+        ax.plot(e[:, 1], e[:, 0], ".", ms=3, color=f"C{k}", alpha=0.6, label=f"{e.shape[0]} draws")
+        w, v = np.linalg.eigh(c_all.mean(axis=0))
+        pts = (v @ (np.sqrt(w)[:, None] * K95_2D * np.stack([np.cos(u), np.sin(u)]))).T
+        ax.plot(pts[:, 1], pts[:, 0], "k-", lw=1.2, label=f"95 % ellipse ({100 * share:.0f} % inside)")
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("East error (m)")
+        ax.set_aspect("equal", adjustable="box")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower left")
+    axs[0, 0].set_ylabel("North error (m)")
+    fig.tight_layout()
+    return fig
+
+
+def survey_budget_figure(table, columns=(("lateral_share", "lateral"), ("tvd_share", "TVD"))):
+    """The 1-sigma (m) each shared error group adds at TD, as paired bars per axis.
+
+    ``table``: :func:`mwd.survey_mode.budget_table` (rows ``without <group>``); one bar per group and axis.
+    """
+    import matplotlib.pyplot as plt
+
+    rows = [i for i in table.index if i.startswith("without ")]
+    groups = [i[len("without "):] for i in rows]
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(6.4, 0.45 * len(rows) + 1.4))
+    h = 0.38
+    for k, (col, name) in enumerate(columns):
+        ax.barh(y + (k - 0.5) * h, table.loc[rows, col], height=h, color=f"C{k}", label=name)
+    ax.set_yticks(y, groups)
+    ax.invert_yaxis()
+    ax.set_xlabel("1σ added at TD (m)")
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    return fig

@@ -20,7 +20,9 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         duration_s, count, interval_s}]
     aiding: md_sigma_m, zupt_sigma_mps, heading_sigma_deg, update_rate_hz,
         velocity_form (vector|magnitude), heading_mode (epoch|station), heading_per_stop,
-        heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...]
+        heading_sigma_from_sensors, cupt_while_drilling, outages_s: [[start, end], ...],
+        station_coordinates (truth|survey: the true path at the measured depth, the thesis' assumption and
+        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`)
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
@@ -31,6 +33,15 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
         declination_sigma_deg, dip_sigma_deg, total_sigma_nT}, corrections: [short_collar, multi_station, ins],
         ins_walk_deg_per_sqrt_h, ins_drift_deg_per_h
+    survey (optional, :func:`mwd.survey_mode.survey_from_node`; used with station_coordinates: survey and by the
+        station-only MWD survey ``mwd-stations``): error_model (a model of :data:`mwd.iscwsa.MODEL_FILES`,
+        default ISCWSA MWD Rev5.11), terms (the shared groups drawn once per run, default all of
+        declination, axial interference, sag, misalignment, depth)
+
+Survey-mode scenarios (chapter 7): ``case1_survey`` and ``case3_survey`` are Cases 1 and 3 (the thesis well at
+0.1 and 0.2 m/s) with ``station_coordinates: survey`` and every shared term of ISCWSA MWD Rev5.11;
+``j_well_survey`` is the 3,000 m class J well of ``data/example_j_well_3000m.yaml`` (build at 2.5 deg/30 m
+from 600 m TVD to a hold toward 60 deg, 100 stations) at 0.2 m/s with Case 3's sensors and aiding.
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the

@@ -224,10 +224,23 @@ class SharedDraw:
 
 
 def draw_shared(cfg: SurveyConfig, n_stations, field_: MagneticField, seed) -> SharedDraw:
-    """The shared terms of one run with ``n_stations`` stations, drawn from :func:`shared_seed` of ``seed``."""
+    """The shared terms of one run with ``n_stations`` stations, drawn from :func:`shared_seed` of ``seed``.
+
+    Each physical source draws from a stream of its own (keyed by its name), so that a group switched off
+    leaves every other source's draw of the same seed as it was: runs with and without a group pair up.
+    """
+    import zlib
+
     model = cfg.model()
-    rng = np.random.default_rng(shared_seed(seed))
-    return SharedDraw(model, iscwsa._draw(model, 1, int(n_stations), rng), field_)
+    base = shared_seed(seed)
+    draws = {}
+    for t in model.terms:
+        if t.source in draws:
+            continue
+        sub = iscwsa.ErrorModel(model.name, tuple(x for x in model.terms if x.source == t.source))
+        ss = np.random.SeedSequence(base.entropy, spawn_key=base.spawn_key + (zlib.crc32(t.source.encode()),))
+        draws.update(iscwsa._draw(sub, 1, int(n_stations), np.random.default_rng(ss)))
+    return SharedDraw(model, draws, field_)
 
 
 # --------------------------------------------------------------------------
@@ -798,8 +811,26 @@ def survey_draw(scn, seed, shared=None, filter_name="ekf"):
 # the results cache of chapter 7.3
 # --------------------------------------------------------------------------
 
-#: the cached configurations: name -> (scenario of data/scenarios, filter, draws)
-RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100)}
+#: the cached configurations: name -> (scenario of data/scenarios, filter, draws, shared groups drawn (None: the
+#: scenario's), station rows kept); the budget runs switch one shared group off at a time, and all of them
+RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
+               **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 20,
+                                                             tuple(x for x in SHARED_GROUPS if x != g), False)
+                  for g in SHARED_GROUPS},
+               "case1_survey_sensors": ("case1_survey", "ekf", 20, (), False)}
+
+
+def job_scenario(name):
+    """The scenario of a configuration of :data:`RESULT_JOBS` (its shared groups applied)."""
+    from dataclasses import replace
+
+    from .scenarios import load_scenario
+
+    scen, _, _, terms, _ = RESULT_JOBS[name]
+    scn = load_scenario(scen)
+    if terms is not None:
+        scn = replace(scn, survey=replace(scn.survey or SurveyConfig(), terms=tuple(terms)))
+    return scn
 
 
 def results_files(name, folder=None):
@@ -825,11 +856,11 @@ def write_results(name, runs=None, parts=None, folder=None, progress=None):
 
     from . import __version__
     from .montecarlo import scenario_hash
-    from .scenarios import error_free, load_scenario
+    from .scenarios import error_free
 
-    scen, filt, n = RESULT_JOBS[name]
+    scen, filt, n, _, keep_stations = RESULT_JOBS[name]
     n = int(runs or n)
-    scn = load_scenario(scen)
+    scn = job_scenario(name)
     parts = Path(parts or f"_build/results_survey/{name}")
     parts.mkdir(parents=True, exist_ok=True)
     shared = None
@@ -846,13 +877,15 @@ def write_results(name, runs=None, parts=None, folder=None, progress=None):
         if progress is not None:
             progress(seed, n)
     td = pd.concat([pd.read_parquet(parts / f"draw_{s:05d}.parquet") for s in range(1, n + 1)], ignore_index=True)
-    st = pd.concat([pd.read_parquet(parts / f"st_{s:05d}.parquet") for s in range(1, n + 1)], ignore_index=True)
-    for c in st.columns:
-        if st[c].dtype == np.float64:
-            st[c] = st[c].astype(np.float32)
     f_td, f_st, f_js = results_files(name, folder)
     td.to_parquet(f_td)
-    st.to_parquet(f_st)
+    if keep_stations:
+        st = pd.concat([pd.read_parquet(parts / f"st_{s:05d}.parquet") for s in range(1, n + 1)],
+                       ignore_index=True)
+        for c in st.columns:
+            if st[c].dtype == np.float64:
+                st[c] = st[c].astype(np.float32)
+        st.to_parquet(f_st)
     f_js.write_text(json.dumps({"version": __version__, "scenario": scen, "filter": filt, "runs": n,
                                 "scenario_hash": scenario_hash(scn)}, indent=1) + "\n")
     return f_td
@@ -863,4 +896,78 @@ def read_results(name, folder=None):
     import json
 
     f_td, f_st, f_js = results_files(name, folder)
-    return pd.read_parquet(f_td), pd.read_parquet(f_st), json.loads(f_js.read_text())
+    return pd.read_parquet(f_td), pd.read_parquet(f_st) if f_st.exists() else None, json.loads(f_js.read_text())
+
+
+# --------------------------------------------------------------------------
+# what chapter 7.3 shows
+# --------------------------------------------------------------------------
+
+def welleng_covariances(md, inc, azi, field_: MagneticField, location, model, date="2018-01-01"):
+    """welleng's linearized ISCWSA covariances of stations ``md``, ``inc``, ``azi`` (m, rad): NEV (n, 3, 3) (m^2).
+
+    welleng's ``SurveyHeader`` takes degrees; its covariances are North, East, Vertical (down). ``location``:
+    the surface location (rad, m), ``model``: a welleng tool-code name (``"ISCWSA MWD Rev5.11"``).
+    """
+    import warnings
+
+    import welleng
+
+    from .units import DEG
+
+    header = welleng.survey.SurveyHeader(
+        latitude=location.lat / DEG, longitude=location.lon / DEG, altitude=location.h, survey_date=date,
+        azi_reference="true", b_total=field_.total, dip=field_.dip / DEG, declination=field_.declination / DEG,
+        deg=True, depth_unit="meters")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # it warns that it works offline
+        s = welleng.survey.Survey(md=np.asarray(md, float), inc=np.asarray(inc, float) / DEG,
+                                  azi=np.asarray(azi, float) / DEG, header=header, error_model=model)
+    return np.asarray(s.cov_nev)
+
+
+def station_sigma_table(stations, method, inc, azi):
+    """:func:`mwd.iscwsa.sigma_table` of the draws' spread at each station for one method of the cached
+    station rows (:func:`station_rows`); ``inc``, ``azi`` (n,) the true stations' directions (rad)."""
+    s = stations[stations.method == method].sort_values(["seed", "station"], kind="stable")
+    n = int(s.station.max()) + 1
+    e = s[["err_n", "err_e", "err_v"]].to_numpy(float).reshape(-1, n, 3)
+    md = s.md_m.to_numpy(float)[:n]
+    return iscwsa.sigma_table(md, inc, azi, iscwsa._sample_cov(e))
+
+
+def budget_table(full, off, sensors=None, method="forward"):
+    """The lateral and TVD 1-sigma at TD (m) with every shared group, with each switched off, and with none.
+
+    ``full``: the TD rows of the full run; ``off``: ``group -> TD rows`` of the runs with that group off (the
+    same seeds, paired draw by draw); ``sensors``: TD rows with no shared group. Columns: ``lateral``, ``tvd``
+    (the draws' spread of that run) and ``lateral_share``, ``tvd_share``, the spread of the paired
+    difference ``full - off`` (m): what the group adds, draw by draw.
+    """
+    from .attitude import borehole_frame_nev
+
+    def sig(rows, seeds):
+        r = rows.set_index("seed").loc[seeds]
+        e = r[[f"{method}_err_{c}" for c in "nev"]].to_numpy(float)
+        return e
+
+    seeds = sorted(set(full.seed))
+    for rows in list(off.values()) + ([sensors] if sensors is not None else []):
+        seeds = sorted(set(seeds) & set(rows.seed))
+    ef = sig(full, seeds)
+    r0 = full.set_index("seed").loc[seeds]
+    inc = float(np.mean(r0[f"{method}_inc_td"]))
+    azi = float(np.angle(np.mean(np.exp(1j * r0[f"{method}_azi_td"]))))
+    _, _, r = borehole_frame_nev(inc, azi)
+    out = {"all shared terms": {"lateral": float(np.std(ef @ r, ddof=1)), "tvd": float(np.std(ef[:, 2], ddof=1)),
+                                "lateral_share": np.nan, "tvd_share": np.nan}}
+    for g, rows in off.items():
+        eo = sig(rows, seeds)
+        d = ef - eo
+        out[f"without {g}"] = {"lateral": float(np.std(eo @ r, ddof=1)), "tvd": float(np.std(eo[:, 2], ddof=1)),
+                               "lateral_share": float(np.std(d @ r, ddof=1)), "tvd_share": float(np.std(d[:, 2], ddof=1))}
+    if sensors is not None:
+        es = sig(sensors, seeds)
+        out["sensors only"] = {"lateral": float(np.std(es @ r, ddof=1)), "tvd": float(np.std(es[:, 2], ddof=1)),
+                               "lateral_share": np.nan, "tvd_share": np.nan}
+    return pd.DataFrame.from_dict(out, orient="index")

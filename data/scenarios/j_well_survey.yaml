@@ -1,7 +1,7 @@
-# The 3,000 m class J well (data/example_j_well_3000m.yaml) at 0.2 m/s with Case 3's sensors and aiding, with the station coordinates from the
-# tool's own surveys (aiding.station_coordinates: survey, mwd.survey_mode): nothing of the true
-# path reaches the aiding; the errors every magnetic survey shares (declination, axial
-# interference, sag, misalignment, depth) are the ISCWSA MWD Rev5.11 terms, drawn once per run.
+# The 3,000 m class J well (data/example_j_well_3000m.yaml) at 0.2 m/s with Case 3's sensors and
+# aiding, with the station coordinates from the tool's own surveys (aiding.station_coordinates:
+# survey, mwd.survey_mode): nothing of the true path reaches the aiding; the errors every magnetic
+# survey shares (declination, axial interference, sag, misalignment, depth) are the ISCWSA MWD Rev5.11 terms.
 name: J well 3000 m in survey mode
 description: 3,000 m class J well, 0.2 m/s, station coordinates from the tool's own surveys
 date: "2018-01-01"
