@@ -279,7 +279,12 @@ def _cmd_simulate(args):
         if out is not None:
             out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
             out.write_csv("estimates.csv", _estimates_frame(res))
-            out.write_csv("survey.csv", survey_table.run_survey(res, args.survey_step))
+            if res.measurements.survey is not None:  # survey mode: the chains of the stations, each method's ellipse
+                from . import survey_mode
+
+                out.write_csv("survey.csv", survey_mode.survey_result(res).frame())
+            else:
+                out.write_csv("survey.csv", survey_table.run_survey(res, args.survey_step))
             try:
                 for p in plots.save_result_figures(res, out.staging):
                     out.add(Path(p).name)

@@ -22,6 +22,12 @@ A draw keeps (:func:`draw`):
   each group of :data:`mwd.consistency.GROUPS` and the NIS of each update
   kind.
 
+In survey mode (``aiding.station_coordinates: survey``, :mod:`mwd.survey_mode`) the row also holds the TD
+error and reported covariance of the INS's forward and smoothed surveys (:func:`mwd.survey_mode.td_row`); the
+filter choice ``mwd-stations`` runs the station-only MWD survey on the same draws (the seed's sensor,
+reference and depth errors, :func:`mwd.survey_mode.stations_draw`): its row is the TD columns of the
+``stations`` survey and its ``epochs`` table one row per station (:func:`mwd.survey_mode.station_rows`).
+
 The truth of the bias states is the sensors' systematic error at the
 epoch's last IMU sample (measured minus error-free rate, in body axes): the
 draw's own turn-on bias, scale factor and asymmetry, misalignment,

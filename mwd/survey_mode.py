@@ -794,15 +794,17 @@ def summary_table(draws) -> pd.DataFrame:
     return pd.DataFrame.from_dict(rows, orient="index")
 
 
-def survey_draw(scn, seed, shared=None, filter_name="ekf"):
+def survey_draw(scn, seed, shared=None, filter_name="ekf", smooth=True):
     """One draw of all three surveys of a survey-mode scenario: one INS run with the smoother
     (:func:`mwd.scenarios.run`), its station-only MWD survey on the same draws (:func:`mwd_from_run`).
+    ``smooth=False``: the forward survey only, and no INS covariance (the budget runs need the errors alone).
 
     Returns ``(row, stations)``: :func:`td_row` with ``seed``, and :func:`station_rows`.
     """
     from .scenarios import run
 
-    res = run(scn, filter_name, seed=seed, shared=shared, full_cov=True, smooth=filter_name in ("ukf", "ekf"))
+    smooth = smooth and filter_name in ("ukf", "ekf")
+    res = run(scn, filter_name, seed=seed, shared=shared, full_cov=smooth, smooth=smooth)
     sr = survey_result(res)
     return {"seed": int(seed), **td_row(sr)}, station_rows(sr, seed)
 
@@ -812,12 +814,13 @@ def survey_draw(scn, seed, shared=None, filter_name="ekf"):
 # --------------------------------------------------------------------------
 
 #: the cached configurations: name -> (scenario of data/scenarios, filter, draws, shared groups drawn (None: the
-#: scenario's), station rows kept); the budget runs switch one shared group off at a time, and all of them
+#: scenario's), full run: station rows and the smoother kept); the budget runs (forward only) switch one shared
+#: group off at a time, and all of them
 RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
-               **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 20,
+               **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 10,
                                                              tuple(x for x in SHARED_GROUPS if x != g), False)
                   for g in SHARED_GROUPS},
-               "case1_survey_sensors": ("case1_survey", "ekf", 20, (), False)}
+               "case1_survey_sensors": ("case1_survey", "ekf", 10, (), False)}
 
 
 def job_scenario(name):
@@ -869,7 +872,7 @@ def write_results(name, runs=None, parts=None, folder=None, progress=None):
         if p.exists():
             continue
         shared = error_free(scn) if shared is None else shared
-        row, st = survey_draw(scn, seed, shared, filt)
+        row, st = survey_draw(scn, seed, shared, filt, smooth=keep_stations)
         st.to_parquet(parts / f".st_{seed:05d}.parquet")
         (parts / f".st_{seed:05d}.parquet").rename(parts / f"st_{seed:05d}.parquet")
         pd.DataFrame([row]).to_parquet(parts / f".draw_{seed:05d}.parquet")

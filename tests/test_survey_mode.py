@@ -186,3 +186,29 @@ def test_results_cache_reruns_one_draw_bit_for_bit(scn, shared):
         assert first[c] == v, c
     got = st[st.seed == 1].reset_index(drop=True)
     np.testing.assert_array_equal(got.err_n.to_numpy(), stations.err_n.to_numpy().astype(np.float32))
+
+
+def test_survey_csv_rows_are_what_mwd_survey_computes(run, tmp_path):
+    from mwd import survey
+
+    frame = survey_mode.survey_result(run).frame()
+    assert set(frame.solution) == {"stations", "forward", "smoothed"}
+    p = tmp_path / "survey.csv"
+    frame.to_csv(p, index=False)
+    for sol in ("stations", "forward"):
+        rows = frame[frame.solution == sol]
+        s = survey.read_survey_csv(p, solution=sol)
+        listing = s.listing()
+        np.testing.assert_allclose(listing[["North", "East", "TVD"]].to_numpy(),
+                                   rows[["North", "East", "TVD"]].to_numpy(), atol=2e-3)
+        assert (rows.sigma_lateral_m > 0).all()
+
+
+def test_cli_montecarlo_mwd_stations(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mwd", "montecarlo", SCENARIO, "--filter", "mwd-stations",
+                        "--runs", "1", "--workers", "1", "--out", str(tmp_path / "mc")], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    assert "stations" in r.stdout and "lateral" in r.stdout
+    draws, rows = montecarlo.read_results(tmp_path / "mc")
+    assert len(draws) == 1 and (rows.method == "stations").all()
