@@ -201,7 +201,7 @@ def test_survey_csv_rows_are_what_mwd_survey_computes(run, tmp_path):
         listing = s.listing()
         np.testing.assert_allclose(listing[["North", "East", "TVD"]].to_numpy(),
                                    rows[["North", "East", "TVD"]].to_numpy(), atol=2e-3)
-        assert (rows.sigma_lateral_m > 0).all()
+        assert (rows.sigma_lateral_m.iloc[1:] > 0).all()  # the wellhead station is the tie-on
 
 
 def test_cli_montecarlo_mwd_stations(tmp_path):
