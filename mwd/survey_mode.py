@@ -906,29 +906,6 @@ def read_results(name, folder=None):
 # what chapter 7.3 shows
 # --------------------------------------------------------------------------
 
-def welleng_covariances(md, inc, azi, field_: MagneticField, location, model, date="2018-01-01"):
-    """welleng's linearized ISCWSA covariances of stations ``md``, ``inc``, ``azi`` (m, rad): NEV (n, 3, 3) (m^2).
-
-    welleng's ``SurveyHeader`` takes degrees; its covariances are North, East, Vertical (down). ``location``:
-    the surface location (rad, m), ``model``: a welleng tool-code name (``"ISCWSA MWD Rev5.11"``).
-    """
-    import warnings
-
-    import welleng
-
-    from .units import DEG
-
-    header = welleng.survey.SurveyHeader(
-        latitude=location.lat / DEG, longitude=location.lon / DEG, altitude=location.h, survey_date=date,
-        azi_reference="true", b_total=field_.total, dip=field_.dip / DEG, declination=field_.declination / DEG,
-        deg=True, depth_unit="meters")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # it warns that it works offline
-        s = welleng.survey.Survey(md=np.asarray(md, float), inc=np.asarray(inc, float) / DEG,
-                                  azi=np.asarray(azi, float) / DEG, header=header, error_model=model)
-    return np.asarray(s.cov_nev)
-
-
 def station_sigma_table(stations, method, inc, azi):
     """:func:`mwd.iscwsa.sigma_table` of the draws' spread at each station for one method of the cached
     station rows (:func:`station_rows`); ``inc``, ``azi`` (n,) the true stations' directions (rad)."""
