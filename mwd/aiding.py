@@ -116,6 +116,11 @@ class AidingConfig:
         :func:`vibration_velocity_rms`): the INS integrates it,
         depth-based aiding never sees it, so it is added to the velocity
         updates' noise while drilling.
+    station_coordinates : {"truth", "survey"}
+        ``"truth"`` (the thesis): the station CUPT and the between-station
+        CUPT start from the true path at the measured depth. ``"survey"``:
+        from the minimum-curvature chain of the tool's own station surveys
+        (:mod:`mwd.survey_mode`), nothing of the true path.
     """
 
     md_sigma: float = 0.2
@@ -140,8 +145,11 @@ class AidingConfig:
     hwd_turns: int = 1
     hwd_correlation: str = "stand"
     hwd_calibrate_stations: bool = False
+    station_coordinates: str = "truth"
 
     def __post_init__(self):
+        if self.station_coordinates not in ("truth", "survey"):
+            raise ValueError(f"station_coordinates: {self.station_coordinates!r} must be 'truth' or 'survey'")
         for name in ("md_sigma", "md_corr_time", "zupt_sigma", "heading_sigma", "lateral_velocity_sigma",
                      "position_floor", "update_rate", "heading_average"):
             v = getattr(self, name)
@@ -214,6 +222,9 @@ class Measurements:
     hwd_heading: np.ndarray = None
     hwd_sigma: np.ndarray = None
     hwd: object = field(repr=False, default=None)
+    #: the chain of the tool's own station surveys the filter loops fill in (:class:`mwd.survey_mode.SurveyChain`;
+    #: None: the station coordinates above are final)
+    survey: object = field(repr=False, default=None)
 
 
 def md_errors(n, dt, cfg: AidingConfig, rng):

@@ -29,6 +29,8 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         turns; default one turn), hwd_correlation (stand|none: the headings of a stand share one systematic error,
         or none; default stand), hwd_calibrate_stations (the stops' readings less the cross-axial biases the turns
         of the stand before measured; default false)
+        station_coordinates (truth|survey: the true path at the measured depth, the thesis' assumption and
+        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`)
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
@@ -41,6 +43,15 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
         declination_sigma_deg, dip_sigma_deg, total_sigma_nT}, corrections: [short_collar, multi_station, ins],
         ins_walk_deg_per_sqrt_h, ins_drift_deg_per_h
+    survey (optional, :func:`mwd.survey_mode.survey_from_node`; used with station_coordinates: survey and by the
+        station-only MWD survey ``mwd-stations``): error_model (a model of :data:`mwd.iscwsa.MODEL_FILES`,
+        default ISCWSA MWD Rev5.11), terms (the shared groups drawn once per run, default all of
+        declination, axial interference, sag, misalignment, depth)
+
+Survey-mode scenarios (chapter 7): ``case1_survey`` and ``case3_survey`` are Cases 1 and 3 (the thesis well at
+0.1 and 0.2 m/s) with ``station_coordinates: survey`` and every shared term of ISCWSA MWD Rev5.11;
+``j_well_survey`` is the 3,000 m class J well of ``data/example_j_well_3000m.yaml`` (build at 2.5 deg/30 m
+from 600 m TVD to a hold toward 60 deg, 100 stations) at 0.2 m/s with Case 3's sensors and aiding.
 
 The file is read by :mod:`mwd.config` (errors ``"<file>: <key path>: ..."``,
 list entries counted from 1); a key left out takes the default of the
@@ -59,14 +70,14 @@ import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
 from . import reduced
-from . import heading, interference, sensors, shocks, smoother, strapdown
+from . import heading, interference, sensors, shocks, smoother, strapdown, survey_mode
 from .config import Node, read_yaml
 from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
 from .units import DEG, G0, wrap_pi
 
 _TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter", "shock_detection", "magnetics")
+        "filter", "shock_detection", "magnetics", "survey")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms", "g_compensation", "g_residual", "g_residual_process_noise"),
@@ -75,7 +86,8 @@ _SECTIONS = {
                     "calibration_temperature_degc", "shocks"),
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m",
-               "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations"),
+               "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations",
+               "station_coordinates"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
                "q_ba", "q_pos", "alpha"),
@@ -122,6 +134,9 @@ class Scenario:
     g_compensation: heading.GCompensation | None = None
     #: gyro-bias process noise where the string starts or stops turning (:func:`mwd.heading.rotation_inflation`)
     rotation_noise: bool = False
+    #: the shared survey errors of ``aiding.station_coordinates: survey`` (:mod:`mwd.survey_mode`; None: the
+    #: defaults of :class:`mwd.survey_mode.SurveyConfig`)
+    survey: survey_mode.SurveyConfig | None = None
 
 
 def _given(**kw):
@@ -287,7 +302,9 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             cupt_while_drilling=an["cupt_while_drilling"].boolean(None),
             heading_while_drilling=an["heading_while_drilling"].boolean(None),
             hwd_correlation=an["hwd_correlation"].choice(heading.CORRELATIONS, None),
-            hwd_calibrate_stations=an["hwd_calibrate_stations"].boolean(None)), outages=_outages(an, t_end))
+            hwd_calibrate_stations=an["hwd_calibrate_stations"].boolean(None),
+            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None)),
+        outages=_outages(an, t_end))
     hw = an["hwd_window_s"]
     if not hw.missing or acfg.heading_while_drilling:
         window = hw.number(2 * math.pi / sched.toolface_rate if sched.toolface_rate > 0 else 1.0, positive=True)
@@ -337,9 +354,10 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     if not root["magnetics"].missing:
         mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
                                                 profile.stations.t_start_s.to_numpy())
+    scfg = None if root["survey"].missing else survey_mode.survey_from_node(root["survey"])
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
                     alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg, gcomp,
-                    fn["rotation_noise"].boolean(False))
+                    fn["rotation_noise"].boolean(False), scfg)
 
 
 def load_scenario(path) -> Scenario:
@@ -425,13 +443,17 @@ FILTERS = ("ukf", "ekf", "ukf-reduced")
 _FILTER_CLASSES = {"ukf": filters.UKF, "ekf": filters.EKF, "ukf-reduced": reduced.ReducedUKF}
 
 
+#: the station-only MWD survey as a :func:`run` choice: the draws of a run without any filter
+STATIONS_ONLY = "mwd-stations"
+
+
 def check_filter(filter_name):
     """ValueError naming ``filter_name`` unless it is one of :data:`FILTERS`."""
     if filter_name not in FILTERS:
         raise ValueError(f"filter: {filter_name!r} must be one of {', '.join(map(repr, FILTERS))}")
 
 
-def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False):
+def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stations_only=False):
     """What the tool and the rig measure in a run, before any filter: the first part of :func:`run`.
 
     Returns ``(shared, measured, measurements, field)``: the error-free part
@@ -443,7 +465,9 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False):
     ``own`` (only with ``shared`` None): the error-free data are this call's
     alone, so the measured data are written over them (``sensors.corrupt``'s
     ``overwrite``, the same bits in less memory) and the returned ``shared``
-    keeps only the well and the reference.
+    keeps only the well and the reference. ``stations_only``: the draws of the
+    station-only MWD survey (:data:`STATIONS_ONLY`), whose shared survey terms
+    are drawn whatever ``aiding.station_coordinates`` says.
     """
     timings = {} if timings is None else timings
     seed = scn.seed if seed is None else int(seed)
@@ -456,9 +480,14 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False):
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     mcfg = scn.magnetics
+    itf = None if mcfg is None else mcfg.interference
+    survey = scn.aiding.station_coordinates == "survey" or stations_only
+    if survey:  # the errors every magnetic survey shares, one draw per run (mwd.survey_mode)
+        sdraw = survey_mode.draw_shared(scn.survey or survey_mode.SurveyConfig(), len(ref.stations),
+                                        magnetics.field_at(scn.plan.surface, scn.date), seed)
+        itf = sdraw.interference(itf)
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal, interference=None if mcfg is None else mcfg.interference,
-                               overwrite=own)
+                               mag_ideal=mag_ideal, interference=itf, overwrite=own)
     if own:  # the error-free arrays now hold the measured data: not to be handed on
         shared = replace(shared, ideal=None, mag_ideal=None)
         del ideal, mag_ideal
@@ -471,6 +500,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False):
     if mcfg is not None and mcfg.reference_errors is not None:
         # the tool's reference field, one draw per run from a third stream (the first two are unchanged)
         field_ = mcfg.reference_errors.draw(field_, np.random.default_rng(ss.spawn(1)[0]))
+    if survey:
+        field_ = sdraw.reference(field_)
     acfg = scn.aiding
     if "vibration" in scn.terms and acfg.vibration_velocity == 0.0:
         # the filter is told the vibration level of the drilling mode (not the draws)
@@ -482,6 +513,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False):
                                     **({"dtheta": measured.imu.dtheta, "vibration": (
                                         scn.environment.vibration_drilling if "vibration" in scn.terms else 0.0,
                                         scn.environment.vibration_band)} if acfg.heading_while_drilling else {}))
+    if survey:  # the station coordinates from the tool's own surveys, filled in by the filter loop
+        meas = survey_mode.apply(meas, ref, sdraw, well_m, acfg)
     timings["aiding and alignment"] = time.perf_counter() - t0
     return shared, measured, meas, field_
 
@@ -499,17 +532,22 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     the definitive estimates of the Rauch-Tung-Striebel smoother (:mod:`mwd.smoother`)
     in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same.
     """
-    check_filter(filter_name)
+    stations_only = filter_name == STATIONS_ONLY
+    if not stations_only:
+        check_filter(filter_name)
     seed = scn.seed if seed is None else int(seed)
     timings = {}
     # a run that computes its own error-free data lets the measured data take their place
-    shared, measured, meas, field_ = measure(scn, seed, shared, timings, own=shared is None)
+    shared, measured, meas, field_ = measure(scn, seed, shared, timings, own=shared is None,
+                                             stations_only=stations_only)
     ref = shared.ref
     del shared
     t0 = time.perf_counter()
     k0 = int(round(scn.alignment_s * ref.rate_hz))
     x0 = initial_state(scn, ref, measured.imu, measured.mag, field_.declination, k0)
     timings["aiding and alignment"] += time.perf_counter() - t0
+    if stations_only:  # the station-only MWD survey of these draws (mwd.survey_mode.mwd_from_run): no filter
+        return Result(scn, filter_name, seed, ref, measured, meas, None, None, None, timings, reference_field=field_)
     t0 = time.perf_counter()
     filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
     filt.t = ref.t[k0]
