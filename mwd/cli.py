@@ -189,8 +189,8 @@ def _cmd_trajectory(args):
                          "surface_elevation)")
     survey_m = well.survey_m()
     sched = _schedule_from_options(args, survey_m.md[0], survey_m.md[-1])
-    _note_compiling(args)
     with files.OutputFolder(args.out, "--out") as out:
+        _note_compiling(args)  # after every check of the input and the output folder
         ref = kinematics.reference_trajectory(survey_m, sched, well.surface)
         imu_df = imu.ideal_imu(ref).to_frame()
         if args.date is not None:
@@ -262,9 +262,9 @@ def _cmd_simulate(args):
     scn = scenarios.load_scenario(args.file)
     if args.filter == "mwd-stations":
         return _simulate_stations(scn, args)
-    _note_compiling(args)
     folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
     with folder as out:
+        _note_compiling(args)  # after every check of the input and the output folder
         res = _run_scenario(scn, args)
         table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
         text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
@@ -322,7 +322,6 @@ def _cmd_montecarlo(args):
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers: {args.workers} must be at least 1")
     scn = scenarios.load_scenario(args.file)
-    _note_compiling(args)
     args.interrupted = f"interrupted; the completed draws are kept in {args.out} (--resume continues)"
     bar = None
     if sys.stderr.isatty():
@@ -338,7 +337,8 @@ def _cmd_montecarlo(args):
     try:
         draws, epochs = montecarlo.run_job(scn, args.filter, args.runs, args.out, first_seed=args.first_seed,
                                            workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-                                           progress=progress, timeout_s=args.timeout)
+                                           progress=progress, timeout_s=args.timeout,
+                                           on_start=lambda: _note_compiling(args))
     except ValueError as exc:
         msg = str(exc)
         for internal, option in (("scheduler:", "--scheduler:"), ("runs:", "--runs:"),

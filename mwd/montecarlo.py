@@ -527,10 +527,12 @@ def rms_table(scn, filter_name="ukf", seeds=range(1, 6), workers=None, scheduler
 
 
 def run_job(scn, filter_name, runs, out, first_seed=1, workers=None, scheduler=None, resume=False, progress=None,
-            timeout_s=10.0):
+            timeout_s=10.0, on_start=None):
     """A Monte Carlo job into output folder ``out``: the draws not done there yet, each saved as it completes.
 
-    ``progress(done, total)`` is called after each draw. Returns
+    ``progress(done, total)`` is called after each draw; ``on_start()``, when
+    given, once every argument and the folder have been checked and before the
+    first draw starts (the command line's note that the kernels compile). Returns
     :func:`read_results` of the folder. ValueError for bad arguments and the
     folder's problems (:func:`prepare_folder`, :func:`check_seeds`).
     """
@@ -551,6 +553,8 @@ def run_job(scn, filter_name, runs, out, first_seed=1, workers=None, scheduler=N
         if progress is not None:
             progress(count[0], len(seeds))
 
+    if on_start is not None and todo:
+        on_start()
     run_draws(scn, filter_name, todo, workers=workers, scheduler=scheduler, on_result=saved, timeout_s=timeout_s)
     draws, epochs = read_results(out)
     return draws[draws.seed.isin(seeds)].reset_index(drop=True), epochs[epochs.seed.isin(seeds)].reset_index(drop=True)
