@@ -74,7 +74,7 @@ class Job:
 JOBS = {j.name: j for j in (
     Job("case1", "ekf", 100, bit_seeds=(1, 2)), Job("case2", "ekf", 20), Job("case3", "ekf", 100),
     Job("case4", "ekf", 20), Job("case5", "ekf", 20),
-    Job("case1", "ukf", 50, bit_seeds=(1,)), Job("case3", "ukf", 50),
+    Job("case1", "ukf", 100, bit_seeds=(1,)), Job("case3", "ukf", 100),
     Job("case1_consistent", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent", "ekf", 100),
     Job("case1_consistent", "ukf", 10), Job("case3_consistent", "ukf", 10),
     Job("case1_consistent_md", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent_md", "ekf", 100),
