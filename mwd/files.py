@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -55,6 +56,43 @@ def _source_text(path):
         raise ValueError(f"{p}: not a readable CSV file (not UTF-8 text: {exc.reason} at byte {exc.start})") from None
     except OSError as exc:
         raise ValueError(f"{p}: cannot read the file ({exc.strerror})") from None
+
+
+def comment_lines(path, remedy="") -> list:
+    """The ``#`` lines that open a text file (a cached table's provenance), without the ``#`` and one space.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    remedy : str, optional
+        What to do when the file cannot be read, added to the error (e.g. the tool that writes it).
+
+    Returns
+    -------
+    list of str
+        The lines up to the first that does not start with ``#``, without their line ends.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, when it cannot be read.
+    """
+    lines = []
+    try:
+        with open(path, encoding="utf-8") as fh:
+            for line in fh:
+                if not line.startswith("#"):
+                    break
+                lines.append(re.sub(r"^# ?", "", line.rstrip("\n")))
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read ({exc.strerror})" + (f"; {remedy}" if remedy else "")) from None
+    return lines
+
+
+def comment_fields(path, remedy="") -> dict:
+    """The ``key: value`` lines of :func:`comment_lines` as a dict (the other lines left out)."""
+    return dict(line.strip().split(": ", 1) for line in comment_lines(path, remedy) if ": " in line)
 
 
 def read_csv_columns(path, columns):

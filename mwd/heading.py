@@ -82,6 +82,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import magnetics
+from .files import comment_fields
 from .imu import IMUData
 from .units import DEG, G0, wrap_2pi
 
@@ -600,7 +601,7 @@ def write_results(workers=2, jobs=RESULT_JOBS, folder=None, reuse=True):
     folder = _results_dir() if folder is None else folder
     old = None
     if reuse and (folder / RESULTS_FILE).exists() and (folder / EPOCHS_FILE).exists():
-        meta = _header(folder / RESULTS_FILE)
+        meta = comment_fields(folder / RESULTS_FILE, "run tools/results_hwd.py")
         if meta.get("package_version") == __version__:
             old = meta, *read_results(folder, check=False)
     frames, epoch_frames, head = [], [], [
@@ -632,19 +633,6 @@ def write_results(workers=2, jobs=RESULT_JOBS, folder=None, reuse=True):
     return folder / RESULTS_FILE
 
 
-def _header(path):
-    lines = []
-    try:
-        with open(path, encoding="utf-8") as f:
-            for line in f:
-                if not line.startswith("#"):
-                    break
-                lines.append(line[1:].strip())
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read ({exc.strerror}); run tools/results_hwd.py") from None
-    return dict(line.split(": ", 1) for line in lines if ": " in line)
-
-
 def read_results(folder=None, check=True):
     """The cached tables: ``(draws, epochs, verdicts)``, ``verdicts`` the heading-NEES verdict per label.
 
@@ -657,8 +645,8 @@ def read_results(folder=None, check=True):
 
     folder = _results_dir() if folder is None else folder
     path = folder / RESULTS_FILE
-    meta = _header(path)
-    _header(folder / EPOCHS_FILE)
+    meta = comment_fields(path, "run tools/results_hwd.py")
+    comment_fields(folder / EPOCHS_FILE, "run tools/results_hwd.py")
     if check:
         if meta.get("package_version") != __version__:
             raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "

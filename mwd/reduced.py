@@ -68,6 +68,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._kernels import reduced as _kr
+from .files import comment_lines
 from .filters import N_STATES, Estimates, FilterDivergence, merwe_weights
 from .survey_mode import chunk_ranges
 from .updates import KIND_NAMES, origin_frame, tabulate
@@ -305,13 +306,7 @@ def read_csv(path=None, which="table"):
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no cached comparison (run tools/results_reduced.py)")
-    prov = {}
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            k, _, v = line[1:].strip().partition(": ")
-            prov[k] = v
+    prov = dict(line.strip().partition(": ")[::2] for line in comment_lines(path))
     # pandas 3 parses floats exactly by default; before it, only the "round_trip" parser does
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
     return pd.read_csv(path, comment="#", **exact), prov

@@ -9,11 +9,10 @@ else writes the thesis' numbers down.
 
 from __future__ import annotations
 
-import re
-
 import pandas as pd
 
 from . import paths
+from .files import comment_lines
 
 #: the thesis tables held in ``data/reference/``
 TABLES = ("3-1", "5-1", "5-2", "5-3", "5-4", "5-5", "5-6", "5-7", "5-8")
@@ -50,13 +49,7 @@ def provenance(name: str) -> str:
     str
         Where the table is in the thesis, what was transcribed, its units.
     """
-    lines = []
-    with open(table_path(name), encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            lines.append(re.sub(r"^# ?", "", line.rstrip("\n")))
-    return "\n".join(lines)
+    return "\n".join(comment_lines(table_path(name)))
 
 
 def thesis_table(name: str) -> pd.DataFrame:

@@ -66,6 +66,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2
 
+from .files import comment_fields
 from .imu import IMUData
 from .metrics import RMS_COLUMNS
 from .paths import DATA_DIR
@@ -362,16 +363,7 @@ def read_results(path=None, check=True):
     from . import __version__, montecarlo  # noqa: PLC0415 (see results_table)
 
     path = _results_path() if path is None else path
-    try:
-        lines = []
-        with open(path, encoding="utf-8") as f:
-            for line in f:
-                if not line.startswith("#"):
-                    break
-                lines.append(line[1:].strip())
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read ({exc.strerror}); run tools/results_shocks.py") from None
-    meta = dict(line.split(": ", 1) for line in lines if ": " in line)
+    meta = comment_fields(path, "run tools/results_shocks.py")
     if check:
         if meta.get("package_version") != __version__:
             raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "

@@ -153,3 +153,15 @@ def test_first_non_finite():
     df = pd.DataFrame({"a": [1.0, 2.0], "name": ["x", "y"], "b": [0.0, np.inf]})
     assert files.first_non_finite(df) == (2, "b")
     assert files.first_non_finite(df.iloc[:1]) is None
+
+
+def test_comment_lines_and_fields_read_a_cached_tables_provenance(tmp_path):
+    from mwd import files
+
+    path = tmp_path / "table.csv"
+    path.write_text("# made by: tools/x.py\n#no space: kept\n# free text\na,b\n1,2\n# not a header\n",
+                    encoding="utf-8")
+    assert files.comment_lines(path) == ["made by: tools/x.py", "no space: kept", "free text"]
+    assert files.comment_fields(path) == {"made by": "tools/x.py", "no space": "kept"}
+    with pytest.raises(ValueError, match=r"missing\.csv: cannot read .*; run tools/x\.py"):
+        files.comment_lines(tmp_path / "missing.csv", "run tools/x.py")
