@@ -232,7 +232,8 @@ def _run_scenario(scn, args):
     else:
         progress = None
     try:
-        return scenarios.run(scn, args.filter, seed=args.seed, progress=progress, smooth=args.out is not None and args.filter in ("ukf", "ekf"))
+        smooth = args.out is not None and args.filter in ("ukf", "ekf")  # survey.csv's definitive survey
+        return scenarios.run(scn, args.filter, seed=args.seed, progress=progress, smooth=smooth)
     finally:
         if bar is not None:
             bar.close()

@@ -558,7 +558,8 @@ def kind_nis(nu, S, sizes):
 
 def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=None, full_cov=False,
                smooth=False, inflate=None, gate=None, gate_inflate=None, max_consecutive=3) -> Estimates:
-    """Run ``filt`` (UKF, EKF or :class:`mwd.reduced.ReducedUKF`) from IMU sample ``k_start`` through every epoch of ``meas``.
+    """Run ``filt`` (UKF, EKF or :class:`mwd.reduced.ReducedUKF`) from IMU sample ``k_start`` through every epoch
+    of ``meas``.
 
     The filter cycle is the measurement epoch: propagate over the IMU samples
     since the last epoch, then apply the updates of the epoch stacked into

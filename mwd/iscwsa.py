@@ -229,7 +229,8 @@ def read_error_model(path, name=None) -> ErrorModel:
     terms = []
     for i, row in enumerate(df.itertuples(index=False), start=1):
         if row.weighting not in WEIGHTINGS:
-            raise ValueError(f"{path}, row {i}, field weighting: {row.weighting!r} is not one of {', '.join(WEIGHTINGS)}")
+            raise ValueError(f"{path}, row {i}, field weighting: {row.weighting!r} is not one of "
+                             f"{', '.join(WEIGHTINGS)}")
         if row.propagation not in PROPAGATIONS:
             raise ValueError(f"{path}, row {i}, field propagation: {row.propagation!r} is not one of "
                              f"{', '.join(PROPAGATIONS)}")

@@ -76,8 +76,8 @@ from .paths import DATA_DIR
 from .updates import KIND_NAMES, KINDS
 from .units import DEG, G0, wrap_pi
 
-_TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment", "aiding", "initial",
-        "filter", "shock_detection", "magnetics", "survey")
+_TOP = ("name", "description", "date", "seed", "velocity_truth", "plan", "schedule", "sensors", "environment",
+        "aiding", "initial", "filter", "shock_detection", "magnetics", "survey")
 _SECTIONS = {
     "schedule": ("speed_mps", "stop_s", "rate_hz", "toolface_rate_deg_s", "initial_s", "stand_m", "accel_mps2"),
     "sensors": ("preset", "terms", "g_compensation", "g_residual", "g_residual_process_noise"),
@@ -85,7 +85,8 @@ _SECTIONS = {
                     "surface_temperature_degc", "gradient_degc_per_m", "drilling_heating_degc_per_m",
                     "calibration_temperature_degc", "shocks"),
     "aiding": ("md_sigma_m", "zupt_sigma_mps", "heading_sigma_deg", "update_rate_hz", "velocity_form", "heading_mode",
-               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s", "lateral_velocity_sigma_mps", "position_floor_m",
+               "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s",
+               "lateral_velocity_sigma_mps", "position_floor_m",
                "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations",
                "station_coordinates"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),

@@ -945,7 +945,8 @@ def budget_table(full, off, sensors=None, method="forward"):
         eo = sig(rows, seeds)
         d = ef - eo
         out[f"without {g}"] = {"lateral": float(np.std(eo @ r, ddof=1)), "tvd": float(np.std(eo[:, 2], ddof=1)),
-                               "lateral_share": float(np.std(d @ r, ddof=1)), "tvd_share": float(np.std(d[:, 2], ddof=1))}
+                               "lateral_share": float(np.std(d @ r, ddof=1)),
+                               "tvd_share": float(np.std(d[:, 2], ddof=1))}
     if sensors is not None:
         es = sig(sensors, seeds)
         out["sensors only"] = {"lateral": float(np.std(es @ r, ddof=1)), "tvd": float(np.std(es[:, 2], ddof=1)),
