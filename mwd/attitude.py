@@ -126,7 +126,6 @@ def inc_azi_tf_from_C_bn(C_bn):
     return inc, wrap_2pi(azi), wrap_2pi(tf)
 
 
-
 def euler_from_C_bn(C_bn):
     """Pitch, roll and heading (rad) of the Euler sequence of thesis eq. 2.3, read from the body-to-ENU DCM.
 
