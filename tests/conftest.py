@@ -76,3 +76,47 @@ def short_scenario(tmp_path_factory):
         "schedule": {"speed_mps": 0.2, "stop_s": 120, "initial_s": 300},
         "sensors": {"preset": "thesis_table_5_1"},
     }, source="short")
+
+
+# the compile note a cold numba cache prints once; it is not an error
+COMPILE_NOTE = "compiling the numerical kernels once"
+
+
+def run_cli(*args):
+    """``python -m mwd ARGS`` run in this process (:func:`mwd.cli.main`): ``(status, stdout, stderr)``.
+
+    A fresh interpreter costs seconds per call (the imports), so the command
+    tests call the entry point that ``python -m mwd`` calls (``mwd/__main__.py``,
+    run for real by :func:`run_python_m`). Warnings are written to the
+    captured stderr as the interpreter would print them, so a test that wants
+    an empty stderr still sees a ``RuntimeWarning``; argparse's exit is its status.
+    """
+    import contextlib
+    import io
+    import warnings
+
+    from mwd import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
+        warnings.simplefilter("always")  # then the interpreter's default ignores
+        for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+            warnings.simplefilter("ignore", category)
+        try:
+            code = cli.main([str(a) for a in args])
+        except SystemExit as exc:  # argparse: usage errors (2) and --help (0)
+            code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    shown = "".join(warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught)
+    text = err.getvalue() + shown
+    text = "".join(line for line in text.splitlines(True) if COMPILE_NOTE not in line)
+    return code, out.getvalue(), text
+
+
+def run_python_m(*args, **kwargs):
+    """``python -m mwd ARGS`` in a fresh interpreter: ``(status, stdout, stderr)``."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "mwd", *map(str, args)], capture_output=True, text=True, **kwargs)
+    return p.returncode, p.stdout, p.stderr

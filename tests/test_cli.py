@@ -5,20 +5,19 @@ command; the IGRF-14 field (checked in test_magnetics) for the others.
 """
 
 import io
-import subprocess
-import sys
 import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import run_cli as run
+from conftest import run_python_m
 from mwd import data_path, reference
 
 
-def run(*args):
-    p = subprocess.run([sys.executable, "-m", "mwd", *map(str, args)], capture_output=True, text=True)
-    return p.returncode, p.stdout, p.stderr
+# the commands run in this process (conftest.run_cli calls mwd.cli.main, as python -m mwd does); a few run
+# through a fresh interpreter (conftest.run_python_m) so that the entry point itself is tested
 
 
 BOURGOYNE = data_path("bourgoyne_build_3deg_per_100ft.csv")
@@ -26,7 +25,7 @@ SENSORS = data_path("sensor_survey_example.csv")
 
 
 def test_survey_mcm_reproduces_table_3_1():
-    code, out, err = run("survey", BOURGOYNE, "--units", "ft", "--tie-on", "0,0,0")
+    code, out, err = run_python_m("survey", BOURGOYNE, "--units", "ft", "--tie-on", "0,0,0")
     assert code == 0 and err == ""
     df = pd.read_csv(io.StringIO(out))
     assert list(df.columns) == ["MD", "Inc", "Azi", "TVD", "North", "East", "DLS"]
@@ -93,7 +92,7 @@ def test_survey_bad_input_is_one_line_and_status_2(tmp_path, content, args, mess
 
 
 def test_missing_file():
-    code, out, err = run("survey", "no/such.csv")
+    code, out, err = run_python_m("survey", "no/such.csv")
     assert (code, out) == (2, "") and "no/such.csv: no such file" in err and err.count("\n") == 1
 
 
@@ -244,17 +243,6 @@ def test_simulate_command_errors(tmp_path):
 
 
 # --- bad input and edge cases -------------------------------------------------------------------------------------
-# run in this process (mwd.cli.main): the start of a fresh interpreter costs seconds per call
-
-
-def main(capsys, *args):
-    from mwd import cli
-
-    code = cli.main([str(a) for a in args])
-    o = capsys.readouterr()
-    # the one-time note that the kernels are being compiled (a cold numba cache) is not an error
-    err = "".join(line for line in o.err.splitlines(True) if "compiling the numerical kernels once" not in line)
-    return code, o.out, err
 
 
 @pytest.mark.parametrize("command, content", [
@@ -265,7 +253,7 @@ def test_rows_longer_than_the_header_are_refused(tmp_path, command, content, cap
     # pandas would take the first column as the index and shift every column by one
     f = tmp_path / "long.csv"
     f.write_text(content)
-    code, out, err = main(capsys, command, f)
+    code, out, err = run(command, f)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert "long.csv, row 1:" in err and "fields, but the header names" in err
 
@@ -273,10 +261,10 @@ def test_rows_longer_than_the_header_are_refused(tmp_path, command, content, cap
 def test_two_columns_of_one_name_are_refused(tmp_path, capsys):
     f = tmp_path / "dup.csv"
     f.write_text("md,Inc,Azi,MD\n0,0,0,5\n10,5,0,15\n")
-    code, out, err = main(capsys, "survey", f)
+    code, out, err = run("survey", f)
     assert (code, out) == (2, "") and "columns md and MD both name column MD" in err and err.count("\n") == 1
     f.write_text("fx,fy,fz,Bx,By,Bz,bz\n0,-9.8,0,0,1,1,1\n")
-    code, out, err = main(capsys, "sensor-survey", f)
+    code, out, err = run("sensor-survey", f)
     assert (code, out) == (2, "") and "columns Bz and bz" in err
 
 
@@ -284,10 +272,10 @@ def test_rows_are_data_rows_from_1_everywhere(tmp_path, capsys):
     # the pandas tokenizer said "line 5" (a file line) for this; the package counts data rows, blank lines skipped
     f = tmp_path / "rows.csv"
     f.write_text("MD,Inc,Azi\n0,0,0\n\n10,5,0,9\n")
-    code, _, err = main(capsys, "survey", f)
+    code, _, err = run("survey", f)
     assert code == 2 and "rows.csv, row 2: 4 fields" in err and "line" not in err
     f.write_text("MD,Inc,Azi\n0,0,0\n\n10,5,0\n10,6,0\n")
-    code, _, err = main(capsys, "survey", f)
+    code, _, err = run("survey", f)
     assert code == 2 and "rows.csv, row 3, column MD" in err
 
 
@@ -300,7 +288,7 @@ def test_overflowing_depths_name_row_and_column(tmp_path, content, args, message
     f.write_text(content)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no RuntimeWarning on the way
-        code, out, err = main(capsys, "survey", f, *args)
+        code, out, err = run("survey", f, *args)
     assert (code, out) == (2, "") and message in err and err.count("\n") == 1
 
 
@@ -309,14 +297,14 @@ def test_huge_sensor_readings_are_still_directions(tmp_path, capsys):
     f.write_text("fx,fy,fz,Bx,By,Bz\n1e200,-1e200,0,1e200,1e200,1e200\n")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        code, out, err = main(capsys, "sensor-survey", f)
+        code, out, err = run("sensor-survey", f)
     assert code == 0 and err == ""
     assert pd.read_csv(io.StringIO(out)).Inc[0] == pytest.approx(45.0)  # atan2(|f_xz|, -fy)
 
 
 @pytest.mark.parametrize("command", ["survey", "sensor-survey", "simulate", "plan"])
 def test_a_folder_given_as_the_file(tmp_path, command, capsys):
-    code, out, err = main(capsys, command, tmp_path)
+    code, out, err = run(command, tmp_path)
     assert (code, out) == (2, "") and err.count("\n") == 1 and str(tmp_path) in err
     assert "folder" in err or "Is a directory" in err
 
@@ -329,7 +317,7 @@ def test_a_folder_given_as_the_file(tmp_path, command, capsys):
 ])
 def test_runs_too_large_are_refused_up_front(tmp_path, args, needed, capsys):
     args = [str(a).replace("{tmp}", str(tmp_path)) for a in args]
-    code, out, err = main(capsys, *args)
+    code, out, err = run(*args)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert needed in err and "limit" in err and "MemoryError" not in err
     assert not (tmp_path / "t").exists()
@@ -338,7 +326,7 @@ def test_runs_too_large_are_refused_up_front(tmp_path, args, needed, capsys):
 def test_scenario_too_slow_is_refused(tmp_path, capsys):
     f = tmp_path / "slow.yaml"
     f.write_text("plan: thesis_table_5_4.yaml\nschedule: {speed_mps: 1.0e-7}\n")
-    code, out, err = main(capsys, "simulate", f)
+    code, out, err = run("simulate", f)
     assert (code, out) == (2, "") and err.count("\n") == 1
     assert "speed 1e-07 m/s" in err and "803,088,707,028 samples" in err and "limit of 50,000,000" in err
 
@@ -352,14 +340,14 @@ def test_scenario_too_slow_is_refused(tmp_path, capsys):
     (["--speed", "1e-9"], "--speed 1e-09 m/s and --rate 100 Hz: the run would last"),
 ])
 def test_trajectory_messages_name_the_options(tmp_path, args, message, capsys):
-    code, out, err = main(capsys, "trajectory", TABLE_5_4, *args, "--out", tmp_path / "t")
+    code, out, err = run("trajectory", TABLE_5_4, *args, "--out", tmp_path / "t")
     assert (code, out) == (2, "") and message in err and err.count("\n") == 1
     for internal in ("rate_hz", "stop_duration", "toolface_rate:", "initial_stationary", "rad/s"):
         assert internal not in err
 
 
 def test_simulate_seed_message_names_the_option(capsys):
-    code, out, err = main(capsys, "simulate", "case1", "--seed", "-1")
+    code, out, err = run("simulate", "case1", "--seed", "-1")
     assert (code, out) == (2, "") and "--seed: -1 must be a non-negative integer" in err
 
 
@@ -380,7 +368,7 @@ def test_magnetic_at_the_poles(capsys):
             br, bth, _ = (float(np.ravel(v)[0]) for v in ppigrf.igrf_gc(earth.B / 1000.0, theta, 30.0, date))
             _, bth90, _ = (float(np.ravel(v)[0]) for v in ppigrf.igrf_gc(earth.B / 1000.0, theta, 30.0 + 90, date))
         horiz = np.hypot(bth, bth90)
-        code, out, err = main(capsys, "magnetic", "--lat", lat, "--lon", 30, "--date", "2020-01-01")
+        code, out, err = run("magnetic", "--lat", lat, "--lon", 30, "--date", "2020-01-01")
         assert code == 0 and err == ""
         row = pd.read_csv(io.StringIO(out)).iloc[0]
         assert row.total_field_nT == pytest.approx(np.hypot(br, horiz), abs=1e-3)
@@ -388,23 +376,23 @@ def test_magnetic_at_the_poles(capsys):
         if lat == 90:  # north = -theta-hat (meridian 30), east = north of meridian -60 = theta-hat of meridian 120
             assert row.declination_deg == pytest.approx(np.degrees(np.arctan2(bth90, -bth)), abs=1e-4)
         # the convention: north along the given meridian, so declination turns with longitude (+1 north, -1 south)
-        code, out2, _ = main(capsys, "magnetic", "--lat", lat, "--lon", 75, "--date", "2020-01-01")
+        code, out2, _ = run("magnetic", "--lat", lat, "--lon", 75, "--date", "2020-01-01")
         d2 = pd.read_csv(io.StringIO(out2)).declination_deg[0]
         assert (d2 - row.declination_deg + 180) % 360 - 180 == pytest.approx(45.0 if lat == 90 else -45.0, abs=1e-3)
 
 
 def test_longitudes_east_of_180(tmp_path, capsys):
-    west = main(capsys, "magnetic", "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
-    east = main(capsys, "magnetic", "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
+    west = run("magnetic", "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
+    east = run("magnetic", "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
     assert east[0] == 0 and east[1] == west[1]
-    a = main(capsys, "sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
-    b = main(capsys, "sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
+    a = run("sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "245.9752", "--date", "2018-01-01")
+    b = run("sensor-survey", SENSORS, "--lat", "51.2123", "--lon", "-114.0248", "--date", "2018-01-01")
     assert a[0] == 0 and a[1] == b[1]
     plan = tmp_path / "east.yaml"
     plan.write_text(TABLE_5_4.read_text().replace("surface_lon: -114.0248", "surface_lon: 245.9752"))
     assert "245.9752" in plan.read_text()
-    code, out, err = main(capsys, "plan", plan)
-    assert code == 0 and out == main(capsys, "plan", TABLE_5_4)[1]
+    code, out, err = run("plan", plan)
+    assert code == 0 and out == run("plan", TABLE_5_4)[1]
 
 
 def _stamp(folder):
@@ -416,7 +404,7 @@ def test_out_is_checked_before_computing(tmp_path, monkeypatch, capsys):
 
     f = tmp_path / "afile"
     f.write_text("not a folder")
-    code, out, err = main(capsys, "trajectory", TABLE_5_4, "--out", f)
+    code, out, err = run("trajectory", TABLE_5_4, "--out", f)
     assert (code, out) == (2, "") and "--out:" in err and "is a file, not a folder" in err
     computed = []
     monkeypatch.setattr(scenarios, "run", lambda *a, **k: computed.append(1))
@@ -498,12 +486,12 @@ def test_trajectory_at_the_pole_with_magnetometer(tmp_path, capsys):
     plan = tmp_path / "pole.yaml"
     plan.write_text("name: pole\ntype: segments\nunits: m\nsurface_lat: 90\nsurface_lon: 30\nsurface_elevation: 0\n"
                     "segments:\n  - hold: 40\n")
-    code, out, err = main(capsys, "trajectory", plan, "--rate", "1", "--stop-s", "10", "--initial-s", "10",
+    code, out, err = run("trajectory", plan, "--rate", "1", "--stop-s", "10", "--initial-s", "10",
                          "--date", "2020-01-01", "--out", tmp_path / "run")
     assert code == 0 and err == "", err
     im = pd.read_csv(tmp_path / "run" / "imu.csv")
     b = im[["mag_x_nT", "mag_y_nT", "mag_z_nT"]].to_numpy()
     assert np.isfinite(b).all()
-    code, out, _ = main(capsys, "magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
+    code, out, _ = run("magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
     total = pd.read_csv(io.StringIO(out)).total_field_nT[0]
     assert np.linalg.norm(b[0]) == pytest.approx(total, abs=0.5)  # the field at the wellhead, in body axes

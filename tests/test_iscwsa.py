@@ -229,20 +229,17 @@ def test_bad_tables_and_names_raise_value_error(tmp_path):
 
 
 def test_simulate_mwd_stations_writes_survey_csv_that_python_m_mwd_survey_reads(tmp_path, wells):
-    import subprocess
-    import sys
-
     import pandas as pd
 
+    from conftest import run_cli
+
     out = tmp_path / "run"
-    p = subprocess.run([sys.executable, "-m", "mwd", "simulate", "case1", "--filter", "mwd-stations", "--out",
-                        str(out)], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
+    code, _, err = run_cli("simulate", "case1", "--filter", "mwd-stations", "--out", out)
+    assert code == 0, err
     frame = pd.read_csv(out / "survey.csv")
     assert list(frame.columns) == list(iscwsa.STATION_COLUMNS) and len(frame) == 28
-    q = subprocess.run([sys.executable, "-m", "mwd", "survey", str(out / "survey.csv")], capture_output=True,
-                       text=True)
-    assert q.returncode == 0, q.stderr
+    code, _, err = run_cli("survey", out / "survey.csv")
+    assert code == 0, err
     # the Rev5.11 shared terms with the Table 5-1 sensors: lateral at TD within 20 % of welleng's Rev5.11
     plan, md, inc, azi, f = wells["thesis"]
     ref = welleng_covariances(md, inc, azi, f, plan.surface, DATE)

@@ -2,14 +2,13 @@
 depth and reference terms carry the ISCWSA magnitudes, the station-only MWD survey shares the INS's draws."""
 
 import math
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import yaml
 
+from conftest import run_cli
 from mwd import iscwsa, montecarlo, scenarios, survey_mode
 from mwd.magnetics import field_at
 from mwd.paths import DATA_DIR
@@ -170,10 +169,9 @@ def test_cli_bad_station_coordinates_exits_2(tmp_path):
     d = _case1_dict(station_coordinates="maybe")
     d["plan"] = str(DATA_DIR / d["plan"])
     p.write_text(yaml.safe_dump(d))
-    r = subprocess.run([sys.executable, "-m", "mwd", "simulate", str(p), "--filter", "ekf"], capture_output=True,
-                       text=True)
-    assert r.returncode == 2
-    lines = [ln for ln in r.stderr.splitlines() if "compiling" not in ln]
+    code, _, err = run_cli("simulate", p, "--filter", "ekf")
+    assert code == 2
+    lines = err.splitlines()
     assert len(lines) == 1 and "station_coordinates" in lines[0] and "maybe" in lines[0]
 
 
@@ -205,10 +203,9 @@ def test_survey_csv_rows_are_what_mwd_survey_computes(run, tmp_path):
 
 
 def test_cli_montecarlo_mwd_stations(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "mwd", "montecarlo", SCENARIO, "--filter", "mwd-stations",
-                        "--runs", "1", "--workers", "1", "--out", str(tmp_path / "mc")], capture_output=True,
-                       text=True)
-    assert r.returncode == 0, r.stderr
-    assert "stations" in r.stdout and "lateral" in r.stdout
+    code, out, err = run_cli("montecarlo", SCENARIO, "--filter", "mwd-stations", "--runs", 1, "--workers", 1,
+                             "--out", tmp_path / "mc")
+    assert code == 0, err
+    assert "stations" in out and "lateral" in out
     draws, rows = montecarlo.read_results(tmp_path / "mc")
     assert len(draws) == 1 and (rows.method == "stations").all()

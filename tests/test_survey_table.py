@@ -8,14 +8,13 @@ hand: for ``[[a, b], [b, c]] = [[5, 2], [2, 2]]`` m^2 the eigenvalues are
 """
 
 import io
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
 
+from conftest import run_cli
 from mwd import filters, survey, survey_table
 from mwd.units import DEG
 
@@ -81,11 +80,6 @@ def test_survey_frame_refuses_a_covariance_of_the_wrong_shape():
         survey_table.survey_frame([_solution([1.0, 2.0], [3.0, 4.0], np.zeros((2, 2, 2)))])
 
 
-def _run(*args):
-    p = subprocess.run([sys.executable, "-m", "mwd", *map(str, args)], capture_output=True, text=True)
-    return p.returncode, p.stdout, p.stderr
-
-
 @pytest.fixture(scope="module")
 def simulated(tmp_path_factory):
     d = tmp_path_factory.mktemp("sim")
@@ -96,7 +90,7 @@ def simulated(tmp_path_factory):
     scn = d / "short.yaml"
     scn.write_text(yaml.safe_dump({"name": "short", "plan": str(plan), "seed": 1,
                                    "schedule": {"speed_mps": 0.2, "stop_s": 120, "initial_s": 300}}))
-    code, out, err = _run("simulate", scn, "--filter", "ekf", "--survey-step", "10", "--out", d / "run")
+    code, out, err = run_cli("simulate", scn, "--filter", "ekf", "--survey-step", "10", "--out", d / "run")
     assert code == 0, err
     return d, scn, pd.read_csv(d / "run" / "survey.csv")
 
@@ -127,12 +121,12 @@ def test_simulate_writes_survey_csv(simulated):
 def test_survey_command_reads_one_solution_of_survey_csv(simulated):
     d, _, df = simulated
     f = d / "run" / "survey.csv"
-    code, out, err = _run("survey", f)
+    code, out, err = run_cli("survey", f)
     assert (code, out) == (2, "") and err.count("\n") == 1 and "--solution" in err and "forward, smoothed" in err
-    code, out, err = _run("survey", f, "--solution", "nowhere")
+    code, out, err = run_cli("survey", f, "--solution", "nowhere")
     assert (code, out) == (2, "") and "nowhere" in err and err.count("\n") == 1
     sm = df[df.solution == "smoothed"]
-    code, out, err = _run("survey", f, "--solution", "smoothed", "--tie-on", "0,0,0")
+    code, out, err = run_cli("survey", f, "--solution", "smoothed", "--tie-on", "0,0,0")
     assert code == 0, err
     listing = pd.read_csv(io.StringIO(out))
     np.testing.assert_allclose(listing.MD, sm.MD, atol=1e-4)
@@ -146,8 +140,8 @@ def test_survey_command_reads_one_solution_of_survey_csv(simulated):
 def test_survey_solution_on_a_plain_listing_and_step_errors(tmp_path, simulated):
     from mwd import data_path
 
-    code, out, err = _run("survey", data_path("bourgoyne_build_3deg_per_100ft.csv"), "--solution", "forward")
+    code, out, err = run_cli("survey", data_path("bourgoyne_build_3deg_per_100ft.csv"), "--solution", "forward")
     assert (code, out) == (2, "") and "no solution column" in err and err.count("\n") == 1
     _, scn, _ = simulated
-    code, out, err = _run("simulate", scn, "--filter", "ekf", "--survey-step", "-5", "--out", tmp_path / "r")
+    code, out, err = run_cli("simulate", scn, "--filter", "ekf", "--survey-step", "-5", "--out", tmp_path / "r")
     assert (code, out) == (2, "") and "--survey-step" in err and not (tmp_path / "r").exists()
