@@ -72,6 +72,7 @@ Units: SI and radians; depth in metres.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -254,10 +255,16 @@ def _check_pairs(terms, where):
                                  f"of {t.source} are one physical draw")
 
 
+@functools.lru_cache(maxsize=None)
+def _packaged_model(name) -> ErrorModel:
+    """A model of :data:`MODEL_FILES`, read once per process (the models are immutable)."""
+    return read_error_model(paths.data_path("reference/" + MODEL_FILES[name]), name)
+
+
 def load_error_model(name="ISCWSA MWD Rev5.11") -> ErrorModel:
     """One of the models of :data:`MODEL_FILES` by name, or a term table by path."""
     if name in MODEL_FILES:
-        return read_error_model(paths.data_path("reference/" + MODEL_FILES[name]), name)
+        return _packaged_model(name)
     if Path(name).suffix == ".csv":
         return read_error_model(name)
     raise ValueError(f"model: {name!r} is neither one of {', '.join(MODEL_FILES)} nor a .csv term table")
