@@ -27,6 +27,35 @@ def s_well_survey():
     return Survey.from_degrees([0, kop, eob, dop, eod, td], [0, 0, 50, 50, 40, 40], [208.201] * 6, tie_on=(0, 0, 0))
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    """On a cold numba cache, compile the main kernels once, two processes at once, before the tests start.
+
+    Without this every test worker compiles the EKF loop and the UKF's
+    kernels for itself (about a minute of one core each). Runs in the main
+    process only (not in pytest-xdist's workers) and does nothing on a warm
+    cache; if a warm-up fails, the tests compile what they need as before
+    (and report the failure themselves).
+    """
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if hasattr(session.config, "workerinput"):
+        return
+    from mwd._kernels import cache_is_cold
+
+    if not cache_is_cold():
+        return
+    here = Path(__file__).parent
+    code = (f"import sys; sys.path[:0] = [{str(Path(mwd.__file__).parents[1])!r}, {str(here)!r}]; "
+            "import warm_kernels; warm_kernels.main(sys.argv[1:])")
+    procs = [subprocess.Popen([sys.executable, "-c", code, *names]) for names in (["ekf"], ["ukf", "ukf-reduced"])]
+    codes = [p.wait() for p in procs]
+    if codes != [0, 0]:
+        sys.stderr.write(f"tests/warm_kernels.py: status {codes}; the tests compile the kernels themselves\n")
+
+
 @pytest.fixture(scope="session")
 def site():
     return earth.SurfaceLocation.from_degrees(51.2123, -114.0248, 1119.0)
@@ -66,16 +95,9 @@ def short_scenario(tmp_path_factory):
     """A 250 m build-and-hold well drilled at 0.2 m/s with the Table 5-1 unit: a fast end-to-end case."""
     from mwd import scenarios
 
-    d = tmp_path_factory.mktemp("short")
-    plan = d / "plan.yaml"
-    plan.write_text("name: short\ntype: build-hold\nunits: m\nsurface_lat: 51.2123\nsurface_lon: -114.0248\n"
-                    "surface_elevation: 1119\nkop_tvd: 20\nbuild_rate: 8.4\ntarget_tvd: 220\ntarget_north: -80\n"
-                    "target_east: -60\n")
-    return scenarios.scenario_from_dict({
-        "name": "short", "plan": str(plan), "seed": 1,
-        "schedule": {"speed_mps": 0.2, "stop_s": 120, "initial_s": 300},
-        "sensors": {"preset": "thesis_table_5_1"},
-    }, source="short")
+    import warm_kernels
+
+    return warm_kernels.scenario(tmp_path_factory.mktemp("short"))
 
 
 # the compile note a cold numba cache prints once; it is not an error
