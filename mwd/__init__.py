@@ -76,11 +76,24 @@ import os as _os
 # It has to be set before OpenMP starts; a value already in the environment wins.
 _os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
-from . import units, earth, attitude, survey, magnetics, paths, planning, kinematics, imu, strapdown, sensors  # noqa: E402,F401,E501
-from . import aiding, updates, alignment, filters, metrics, scenarios  # noqa: E402,F401
-from . import allan, config, plan_file, quantities  # noqa: E402,F401
-from .paths import data_path  # noqa: E402,F401
-
 __all__ = ["units", "earth", "attitude", "survey", "magnetics", "paths", "planning", "kinematics", "imu", "strapdown",
            "sensors", "aiding", "updates", "alignment", "filters", "metrics", "scenarios",
            "allan", "config", "plan_file", "quantities", "data_path", "__version__"]
+
+
+def __getattr__(name):
+    """The modules of :data:`__all__` (and ``data_path``), each imported when first used: ``import mwd`` alone
+    imports nothing else, so that ``python -m mwd --help`` answers at once."""
+    import importlib
+
+    if name == "data_path":
+        from .paths import data_path
+
+        return data_path
+    if name in __all__:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -28,13 +28,40 @@ import io
 import sys
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
+from .choices import FILTERS, STATIONS_ONLY, SURVEY_METHODS
 
-from . import files, imu, kinematics, magnetics, metrics, paths, plan_file, plots, scenarios, survey, survey_table
-from .earth import SurfaceLocation
-from .filters import STATE_NAMES
-from .units import DEG, LENGTH_UNIT
+#: the modules and names the commands use, imported by :func:`_import_numerics` once a command is to run
+#: (``--help`` and a usage error need none of them); the second group only for the commands that simulate
+_NUMERICS = ("np", "pd", "files", "magnetics", "paths", "plan_file", "survey", "SurfaceLocation", "DEG", "LENGTH_UNIT")
+_SIMULATION = ("imu", "kinematics", "metrics", "plots", "scenarios", "survey_table", "STATE_NAMES")
+#: the commands that need :data:`_SIMULATION` (SciPy, the filters and the scenarios come with them)
+_SIMULATING = ("simulate", "montecarlo", "trajectory")
+
+
+def _import_numerics(simulation=True):
+    """Import numpy, pandas and the package's modules the commands use into this module (once).
+
+    ``simulation``: also those of :data:`_SIMULATION` (the surveying commands need none of them).
+    """
+    global np, pd, files, magnetics, paths, plan_file, survey, SurfaceLocation, DEG, LENGTH_UNIT
+    global imu, kinematics, metrics, plots, scenarios, survey_table, STATE_NAMES
+    if "survey" not in globals():
+        import numpy as np
+        import pandas as pd
+
+        from . import files, magnetics, paths, plan_file, survey
+        from .earth import SurfaceLocation
+        from .units import DEG, LENGTH_UNIT
+    if simulation and "survey_table" not in globals():
+        from . import imu, kinematics, metrics, plots, scenarios, survey_table
+        from .filters import STATE_NAMES
+
+
+def __getattr__(name):
+    if name in _NUMERICS + _SIMULATION:
+        _import_numerics()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 EXIT_BAD_INPUT = 2
 #: exit status after Ctrl-C (128 + SIGINT), as shells report it
@@ -241,6 +268,7 @@ def _run_scenario(scn, args):
 
 def _estimates_frame(res):
     """The errors of a run with the estimated position, velocity and the filter's sigmas, for ``estimates.csv``."""
+    _import_numerics()
     est = res.estimates
     frame = res.errors.copy()
     frame.insert(1, "lat_deg", est.pos[:, 0] / DEG)
@@ -367,7 +395,7 @@ def build_parser():
 
     s = sub.add_parser("survey", help="positions of a survey listing (CSV with MD, Inc, Azi in degrees)")
     s.add_argument("file", help="CSV listing with columns MD, Inc, Azi (degrees)")
-    s.add_argument("--method", choices=survey.METHODS, default="mcm", help="survey calculation method (default mcm)")
+    s.add_argument("--method", choices=SURVEY_METHODS, default="mcm", help="survey calculation method (default mcm)")
     s.add_argument("--units", choices=("m", "ft"), default="m", help="length unit of MD (default m)")
     s.add_argument("--step", type=float, help="resample every STEP along the minimum-curvature arcs")
     s.add_argument("--tie-on", metavar="TVD,NORTH,EAST",
@@ -414,7 +442,7 @@ def build_parser():
 
     si = sub.add_parser("simulate", help="run a scenario (data/scenarios/case1.yaml ...) with the UKF or EKF")
     si.add_argument("file", help="scenario YAML (or a name such as case1)")
-    si.add_argument("--filter", choices=scenarios.FILTERS + ("mwd-stations",), default="ukf",
+    si.add_argument("--filter", choices=FILTERS + (STATIONS_ONLY,), default="ukf",
                     help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf); "
                          "mwd-stations: the station-only MWD survey")
     si.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
@@ -426,7 +454,7 @@ def build_parser():
     mc = sub.add_parser("montecarlo", help="many draws of a scenario (Dask): RMS spread, NEES and NIS")
     mc.add_argument("file", help="scenario YAML (or a name such as case1)")
     mc.add_argument("--runs", type=int, required=True, help="number of draws N")
-    mc.add_argument("--filter", choices=scenarios.FILTERS + (scenarios.STATIONS_ONLY,), default="ukf",
+    mc.add_argument("--filter", choices=FILTERS + (STATIONS_ONLY,), default="ukf",
                     help="navigation filter: the full UKF, the EKF or the reduced-cost UKF (default ukf); "
                          "mwd-stations: the station-only MWD survey on the same draws")
     mc.add_argument("--first-seed", type=_seed_number, default=1, help="seed of the first draw (default 1)")
@@ -442,6 +470,7 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    _import_numerics(args.command in _SIMULATING)
     try:
         text = args.run(args)
     except ValueError as exc:

@@ -191,28 +191,40 @@ def csv_text(frame: pd.DataFrame, float_format="%.10g") -> str:
 
     pandas formats every cell through several layers of Python calls; for a
     frame of float, integer and bool columns under plain names this formats
-    each column with one ``%`` per value and joins the rows (about twice as
-    fast on the 17,000 x 44 ``estimates.csv`` of a Case 1 run). NaN is
-    written as an empty field, as pandas does. Any other frame (text or
+    the whole body with one ``%``: a row of specifiers (``float_format`` for
+    a float column, ``%s`` for the others) repeated for every row, applied
+    to the cells row by row. A float column with NaN is formatted value by
+    value first, NaN as an empty field, as pandas writes it. Any other frame (text or
     categorical columns, names that need quoting, a MultiIndex of columns,
     a subclass of DataFrame) goes to pandas.
     """
     if not _fast_csv(frame):
         return frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
-    cols = []
-    for name, kind in zip(frame.columns, [d.kind for d in frame.dtypes]):
+    header = ",".join(frame.columns) + "\n"
+    n, m = frame.shape
+    if not m or not n:
+        return header
+    # one %-format of the whole body: a row's specifiers repeated n times, the cells row by row
+    cells = np.empty((n, m), dtype=object)
+    specs = []
+    for j, (name, kind) in enumerate(zip(frame.columns, [d.kind for d in frame.dtypes])):
         v = frame[name].to_numpy()
         if kind == "f":
-            text = [float_format % x for x in v.tolist()]
-            for i in np.flatnonzero(np.isnan(v)).tolist():
-                text[i] = ""
+            nan = np.isnan(v)
+            if nan.any():  # NaN is an empty field: these cells go in formatted
+                text = [float_format % x for x in v.tolist()]
+                for i in np.flatnonzero(nan).tolist():
+                    text[i] = ""
+                cells[:, j] = text
+                specs.append("%s")
+            else:
+                cells[:, j] = v.tolist()
+                specs.append(float_format)
         else:
-            text = [str(x) for x in v.tolist()]
-        cols.append(text)
-    header = ",".join(frame.columns) + "\n"
-    if not cols:
-        return header
-    return header + "".join([",".join(row) + "\n" for row in zip(*cols)])
+            cells[:, j] = v.tolist()
+            specs.append("%s")
+    row = ",".join(specs)
+    return header + ((row + "\n") * n) % tuple(cells.ravel().tolist())
 
 
 class OutputFolder:

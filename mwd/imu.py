@@ -126,11 +126,14 @@ def ideal_magnetometer(ref: Reference, date, md_step: float = 100.0) -> np.ndarr
     """
     md_knots = np.unique(np.append(np.arange(ref.md[0], ref.md[-1], md_step), ref.md[-1]))
     k = np.clip(np.searchsorted(ref.md, md_knots), 0, len(ref) - 1)
-    b_knots = earth.enu_from_nev(magnetics.igrf_nev(ref.lat[k], ref.lon[k], ref.h[k], date))
+    at = ref.at(k)  # the knots' samples alone (a lean reference computes them without the rest)
+    b_knots = earth.enu_from_nev(magnetics.igrf_nev(at.lat, at.lon, at.h, date))
     if md_knots.size == 1:
         b_n = np.repeat(b_knots, len(ref), axis=0)
     else:
-        b_n = np.column_stack([np.interp(ref.md, ref.md[k], b_knots[:, j]) for j in range(3)])
+        b_n = np.empty((len(ref), 3))
+        for j in range(3):
+            b_n[:, j] = np.interp(ref.md, at.md, b_knots[:, j])
     return nav_to_body(ref.q_bn, b_n)
 
 

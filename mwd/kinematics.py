@@ -291,6 +291,13 @@ class Reference:
         return Reference(**kw, stations=self.stations, origin=self.origin, rate_hz=self.rate_hz,
                          schedule=self.schedule)
 
+    def at(self, idx) -> "Reference":
+        """The samples ``idx`` (integer indices) as a new Reference holding copies (stations kept as they are)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        kw = {k: getattr(self, k)[idx] for k in _PER_SAMPLE}
+        return Reference(**kw, stations=self.stations, origin=self.origin, rate_hz=self.rate_hz,
+                         schedule=self.schedule)
+
     def to_frame(self) -> pd.DataFrame:
         """The reference as a DataFrame with :data:`REFERENCE_COLUMNS` (degrees at this edge)."""
         return pd.DataFrame(
@@ -304,8 +311,79 @@ class Reference:
         )
 
 
+#: the per-sample arrays of a :class:`Reference`
+_PER_SAMPLE = ("t", "md", "md_rate", "mode", "lat", "lon", "h", "pos_w", "v_n", "q_bn", "inc", "azi", "tf")
+#: the per-sample arrays a :class:`LeanReference` may leave out (recomputed when first read)
+RECOMPUTED = ("lat", "lon", "h", "v_n", "q_bn", "inc", "azi", "tf")
+
+
+class LeanReference(Reference):
+    """A :class:`Reference` that keeps only some of its per-sample arrays and recomputes the others when read.
+
+    The arrays of :data:`RECOMPUTED` may be ``None`` (left out, or released
+    with ``ref.name = None`` once a run no longer needs them); the first
+    read of a left-out array calls ``recipe`` (the
+    :func:`reference_trajectory` call that made the reference, e.g. a
+    :func:`functools.partial`) and fills in every left-out array from it,
+    bit for bit what the full reference holds. :meth:`at` computes the
+    samples it is asked for alone (``recipe(samples=idx)``), without filling
+    anything in. A Case 1 run keeps 49 of the 153 bytes a sample of the
+    full reference this way (:func:`mwd.scenarios.run`).
+    """
+
+    def __init__(self, *args, recipe=None, **kwargs):
+        self.__dict__["_recipe"] = recipe
+        super().__init__(*args, **kwargs)
+
+    @classmethod
+    def of(cls, ref: Reference, recipe, drop=()) -> "LeanReference":
+        """``ref``'s arrays (the same objects, not copies) less those named in ``drop``."""
+        bad = [name for name in drop if name not in RECOMPUTED]
+        if bad:
+            raise ValueError(f"drop: {bad[0]!r} is not one of {', '.join(RECOMPUTED)}")
+        kw = {k: (None if k in drop else getattr(ref, k)) for k in _PER_SAMPLE}
+        return cls(**kw, stations=ref.stations, origin=ref.origin, rate_hz=ref.rate_hz, schedule=ref.schedule,
+                   recipe=recipe)
+
+    def missing(self) -> tuple:
+        """The names of the per-sample arrays left out now."""
+        return tuple(k for k in RECOMPUTED if self.__dict__.get("_" + k) is None)
+
+    def _fill(self):
+        full = self._recipe()
+        if len(full) != len(self):
+            raise ValueError(f"recipe: {len(full)} samples, the reference has {len(self)}")
+        for k in self.missing():
+            self.__dict__["_" + k] = getattr(full, k)
+
+    def at(self, idx) -> Reference:
+        """The samples ``idx`` as a new :class:`Reference`: recomputed by ``recipe(samples=idx)`` while arrays are
+        left out, else copied."""
+        if not self.missing():
+            return super().at(idx)
+        return self._recipe(samples=np.asarray(idx, dtype=np.int64))
+
+
+def _recomputed(name):
+    def get(self):
+        value = self.__dict__.get("_" + name)
+        if value is None:
+            self._fill()
+            value = self.__dict__["_" + name]
+        return value
+
+    def put(self, value):
+        self.__dict__["_" + name] = value
+
+    return property(get, put, doc=f"``{name}`` of :class:`Reference`, recomputed when it was left out")
+
+
+for _name in RECOMPUTED:
+    setattr(LeanReference, _name, _recomputed(_name))
+
+
 def reference_trajectory(survey_m: Survey, schedule: DrillingSchedule, origin: SurfaceLocation,
-                         md_start: float | None = None, md_end: float | None = None) -> Reference:
+                         md_start: float | None = None, md_end: float | None = None, samples=None) -> Reference:
     """Sample the schedule's motion along ``survey_m`` at the IMU rate.
 
     Parameters
@@ -318,6 +396,10 @@ def reference_trajectory(survey_m: Survey, schedule: DrillingSchedule, origin: S
         Surface location; the well's North/East/TVD are about it.
     md_start, md_end : float, optional
         Drilled interval (m); the whole well by default.
+    samples : (m,) int array, optional
+        Only these samples ``k`` (indices into the whole reference), each
+        computed as the whole reference computes it: bit for bit its
+        ``Reference.at(samples)``.
 
     Returns
     -------
@@ -330,7 +412,13 @@ def reference_trajectory(survey_m: Survey, schedule: DrillingSchedule, origin: S
     md_end = float(survey_m.md[-1] if md_end is None else md_end)
     prof = motion_profile(md_start, md_end, schedule)
     n = sample_count(prof, schedule)
-    t = np.arange(n) / schedule.rate_hz
+    k = np.arange(n)
+    if samples is not None:
+        k = np.asarray(samples)
+        if k.ndim != 1 or k.dtype.kind not in "iu" or (k.size and (k.min() < 0 or k.max() >= n)):
+            raise ValueError(f"samples: must be a 1-D array of sample indices in [0, {n - 1}]")
+        k = k.astype(np.int64)
+    t = k / schedule.rate_hz
     md, md_rate, md_acc, mode = prof.evaluate(t)
     md = np.clip(md, md_start, md_end)
     s_md = survey_m._check_depths(md)

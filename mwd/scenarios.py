@@ -63,13 +63,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import reduced
+from . import choices, reduced
 from . import heading, interference, sensors, shocks, smoother, strapdown, survey_mode
 from .config import Node, read_yaml
 from .paths import DATA_DIR
@@ -403,11 +404,12 @@ def initial_state(scn: Scenario, ref, meas_imu, mag, declination, k0):
     f = meas_imu.f_b[:k0]
     B = mag[1:k0 + 1]
     C_bn = alignment.magnetic_alignment(f, B, declination)
-    R_M, R_N = earth.radii_of_curvature(ref.lat[k0])
+    r = ref.at([k0])  # the reference sample k0 (a lean reference computes it alone)
+    lat, lon, h = r.lat[0], r.lon[0], r.h[0]
+    R_M, R_N = earth.radii_of_curvature(lat)
     e, n, u = scn.position_error
-    pos = np.array([[ref.lat[k0] + n / (R_M + ref.h[k0]), ref.lon[k0] + e / ((R_N + ref.h[k0]) * math.cos(ref.lat[k0])),
-                     ref.h[k0] + u]])
-    return filters.NavStates(attitude.quat_from_C(C_bn)[None, :], (ref.v_n[k0] + scn.velocity_error)[None, :], pos,
+    pos = np.array([[lat + n / (R_M + h), lon + e / ((R_N + h) * math.cos(lat)), h + u]])
+    return filters.NavStates(attitude.quat_from_C(C_bn)[None, :], (r.v_n[0] + scn.velocity_error)[None, :], pos,
                              np.zeros((1, 3)), np.zeros((1, 3)))
 
 
@@ -434,18 +436,44 @@ def error_free(scn: Scenario) -> ErrorFree:
     return ErrorFree(well_m, ref, imu.ideal_imu(ref), imu.ideal_magnetometer(ref, scn.date))
 
 
+def lean_error_free(scn: Scenario, keep=()) -> ErrorFree:
+    """:func:`error_free` with a :class:`mwd.kinematics.LeanReference`: the same arrays, less memory.
+
+    Each per-sample array of the reference is released as soon as the
+    error-free IMU and magnetometer no longer need it, except those the rest
+    of a run reads per sample (the time, MD, its rate, the mode and the
+    North/East/TVD position, which :func:`mwd.sensors.corrupt` and
+    :func:`mwd.aiding.make_measurements` take) and those named in ``keep``
+    (names of :data:`mwd.kinematics.RECOMPUTED`). A released array is
+    recomputed, bit for bit, when something reads it.
+    """
+    well_m = scn.plan.survey_m()
+    full = reference(scn, well_m)
+    recipe = partial(kinematics.reference_trajectory, well_m, scn.schedule, scn.plan.surface)
+    ref = kinematics.LeanReference.of(full, recipe, drop=[k for k in ("inc", "azi", "tf") if k not in keep])
+    del full
+    ideal = imu.ideal_imu(ref)
+    for name in ("lat", "lon", "h", "v_n"):  # the magnetometer takes the position at its knots only
+        if name not in keep:
+            setattr(ref, name, None)
+    mag_ideal = imu.ideal_magnetometer(ref, scn.date)
+    if "q_bn" not in keep:
+        ref.q_bn = None
+    return ErrorFree(well_m, ref, ideal, mag_ideal)
+
+
 def vibration_truth(scn: Scenario, measured):
     """The vibration velocity the errors are taken against (None: the mean path), by ``scn.velocity_truth``."""
     return measured.vibration_velocity if scn.velocity_truth == "vibrating" else None
 
 
 #: the navigation filters :func:`run` knows: the full UKF, the EKF, the reduced-cost UKF of :mod:`mwd.reduced`
-FILTERS = ("ukf", "ekf", "ukf-reduced")
+FILTERS = choices.FILTERS
 _FILTER_CLASSES = {"ukf": filters.UKF, "ekf": filters.EKF, "ukf-reduced": reduced.ReducedUKF}
 
 
 #: the station-only MWD survey as a :func:`run` choice: the draws of a run without any filter
-STATIONS_ONLY = "mwd-stations"
+STATIONS_ONLY = choices.STATIONS_ONLY
 
 
 def check_filter(filter_name):
@@ -475,20 +503,25 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stat
     ss = np.random.SeedSequence(seed)
     s_sensors, s_aiding = ss.spawn(2)
     own = bool(own) and shared is None
+    survey = scn.aiding.station_coordinates == "survey" or stations_only
+    vib_velocity = scn.velocity_truth == "vibrating"
     t0 = time.perf_counter()
-    shared = error_free(scn) if shared is None else shared
+    if own:  # the reference keeps per sample only what the measurements below read
+        shared = lean_error_free(scn, keep=("h", "q_bn") if survey else ("q_bn",) if vib_velocity else ())
+    elif shared is None:
+        shared = error_free(scn)
     well_m, ref, ideal, mag_ideal = shared.well_m, shared.ref, shared.ideal, shared.mag_ideal
     timings["generation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     mcfg = scn.magnetics
     itf = None if mcfg is None else mcfg.interference
-    survey = scn.aiding.station_coordinates == "survey" or stations_only
     if survey:  # the errors every magnetic survey shares, one draw per run (mwd.survey_mode)
         sdraw = survey_mode.draw_shared(scn.survey or survey_mode.SurveyConfig(), len(ref.stations),
                                         magnetics.field_at(scn.plan.surface, scn.date), seed)
         itf = sdraw.interference(itf)
     measured = sensors.corrupt(ideal, ref, scn.model, scn.environment, seed=s_sensors, terms=scn.terms,
-                               mag_ideal=mag_ideal, interference=itf, overwrite=own)
+                               mag_ideal=mag_ideal, interference=itf, overwrite=own,
+                               with_vibration_velocity=vib_velocity or not own)
     if own:  # the error-free arrays now hold the measured data: not to be handed on
         shared = replace(shared, ideal=None, mag_ideal=None)
         del ideal, mag_ideal
@@ -570,7 +603,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         if not (full_cov or smooth):
             est = replace(est, cov=None)
     timings["filter"] = time.perf_counter() - t0
-    err = metrics.navigation_errors(ref, est, vibration_velocity=vibration_truth(scn, measured))
+    err = epoch_errors(ref, est, vibration_truth(scn, measured))
     log = shock_log(spans, measured, est) if det.active else None
     res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, shock_log=log,
                  reference_field=field_)
@@ -578,10 +611,23 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         t0 = time.perf_counter()
         res.smoothed = smoother.smooth(est)
         timings["smoother"] = time.perf_counter() - t0
-        res.smoothed_errors = metrics.navigation_errors(ref, res.smoothed,
-                                                        vibration_velocity=vibration_truth(scn, measured))
+        res.smoothed_errors = epoch_errors(ref, res.smoothed, vibration_truth(scn, measured))
         res.smoothed_rms = metrics.rms(res.smoothed_errors)
     return res
+
+
+def epoch_errors(ref, est, vibration_velocity=None):
+    """:func:`mwd.metrics.navigation_errors` of ``est`` from the reference at its epochs only.
+
+    The samples the metrics compare (the first at or after each epoch's time)
+    are taken with :meth:`mwd.kinematics.Reference.at`, which a
+    :class:`mwd.kinematics.LeanReference` computes alone: the same errors,
+    bit for bit, without the whole reference.
+    """
+    k = np.unique(np.searchsorted(ref.t, est.t - 1e-9))
+    k = k[k < len(ref)]
+    vib = None if vibration_velocity is None else vibration_velocity[k]
+    return metrics.navigation_errors(ref.at(k), est, vibration_velocity=vib)
 
 
 def shock_recovery(scn: Scenario, measured, meas, k0):

@@ -467,7 +467,7 @@ def _triad_errors(u, dt, p: TriadErrors, rng_of, on, n, T, Tdot, V, is_gyro, f_f
 
 
 def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment = Environment(), seed=0,
-            terms=TERMS, mag_ideal=None, interference=None, overwrite=False) -> Measured:
+            terms=TERMS, mag_ideal=None, interference=None, overwrite=False, with_vibration_velocity=True) -> Measured:
     """Measured IMU (and magnetometer) data: ``ideal`` plus the errors of ``model`` in ``env``.
 
     Parameters
@@ -491,6 +491,9 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
         Let the measured data take the place of ``ideal``'s increments and of
         ``mag_ideal`` (their arrays are overwritten; the caller drops them):
         the same results with some 70 bytes a sample less memory.
+    with_vibration_velocity : bool
+        Compute :attr:`Measured.vibration_velocity` (24 bytes a sample); False
+        leaves it None (nothing else changes: it draws nothing).
     """
     terms = tuple(terms)
     unknown = [t for t in terms if t not in TERMS]
@@ -525,7 +528,7 @@ def corrupt(ideal: IMUData, ref: Reference, model: SensorModel, env: Environment
         raw /= math.sqrt(np.sum(imp ** 2))  # unit RMS
         f_vib = np.multiply(raw, V[:, None], out=raw)
         f += f_vib  # f is a new array (IMUData.f_b), not the ideal's
-        vib_velocity = vibration_velocity(ref, f_vib, dt)
+        vib_velocity = vibration_velocity(ref, f_vib, dt) if with_vibration_velocity else None
         del raw, f_vib
     if on("shock") and env.shocks:
         f += shock_force(t_mid, env.shocks, n)

@@ -35,11 +35,12 @@ import pandas as pd
 
 from ._kernels.survey import RF_SERIES_LIMIT  # noqa: F401 (public: the series limit of ratio_factor)
 from ._kernels.survey import arc_eval, dogleg_ufunc, ratio_factor_ufunc
+from .choices import SURVEY_METHODS
 from .files import read_csv_columns
 from .units import DEG, DLS_COURSE_LENGTH, check_length_units, wrap_2pi, wrap_pi
 
 #: names of the survey methods, as the command line spells them
-METHODS = ("mcm", "tangential", "balanced-tangential", "average-angle", "radius-of-curvature", "mercury")
+METHODS = SURVEY_METHODS
 #: input columns of a survey listing (degrees for the angles)
 SURVEY_COLUMNS = ("MD", "Inc", "Azi")
 #: columns of a computed listing
