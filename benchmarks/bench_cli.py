@@ -3,8 +3,9 @@
 Measured, with the load average printed beside each figure (the machine's
 other work slows every figure; compare the figures of one run of the script):
 
-* ``import``: a fresh ``python -c "import mwd.cli"`` (interpreter, numpy,
-  pandas, scipy, numba and the package), best of 3;
+* ``import``: what ``simulate`` imports in a fresh interpreter (numpy,
+  pandas, scipy, numba and the package's modules), best of 3, and
+  ``python -m mwd --help`` (which imports none of them);
 * ``in-process``: :func:`mwd.scenarios.run` of Case 1 in a process that has
   already run it once (kernels loaded), best of 2; once more with
   ``smooth=True``, the work the command does with ``--out`` for the UKF and the
@@ -100,8 +101,12 @@ def main():
     import mwd
 
     print(f"mwd from {os.path.dirname(mwd.__file__)}; {os.cpu_count()} CPUs; {load()}")
-    imp, p = min((wall([py, "-c", "import mwd.cli"], cwd=here) for _ in range(3)), key=lambda r: r[0])
-    print(f"import mwd.cli in a fresh interpreter        {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
+    # what the simulate command imports (the command line imports the numerical modules only for a command)
+    code = "from mwd import cli; getattr(cli, '_import_numerics', lambda: None)()"
+    imp, p = min((wall([py, "-c", code], cwd=here) for _ in range(3)), key=lambda r: r[0])
+    print(f"simulate's imports in a fresh interpreter    {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
+    hlp, p = min((wall([py, "-m", "mwd", "--help"], cwd=here) for _ in range(3)), key=lambda r: r[0])
+    print(f"python -m mwd --help                          {hlp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
     (t_run, timings, c_run), t_smooth, t_csv, t_survey, t_fig = in_process(name)
     parts = ", ".join(f"{k} {v:.2f}" for k, v in timings.items())
     print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s, CPU {c_run:6.2f} s   "

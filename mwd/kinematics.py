@@ -41,7 +41,8 @@ SPEED_OPTIONS = {1: 0.05, 2: 0.1, 3: 0.2}
 #: drilling modes in :attr:`Reference.mode`
 STATIONARY, DRILLING = 0, 1
 #: most samples a reference trajectory may have (about 140 h at 100 Hz; a sample of a
-#: simulated run takes some 600 bytes (596 measured with the EKF), so this is about 30 GB)
+#: simulated run takes some 210 bytes at its peak (measured with the EKF, benchmarks/bench_memory.py),
+#: so this is about 10 GB)
 MAX_SAMPLES = 50_000_000
 #: most stands a schedule may drill
 MAX_STANDS = 1_000_000

@@ -15,6 +15,10 @@ takes about 40 min with one worker.
 Usage: ``python tools/results_reduced.py [--cases case1,case2,...] [--seeds 1-20]
 [--filters ukf,ukf-reduced] [--work FOLDER] [--workers 1] [--case-seeds case5=1-3] [--time-cases case1,case3]
 [--no-times]``
+
+``--times-only``: time the filters side by side on every case of ``--cases`` (first seed) and write those
+times into the ``filter_s`` column of the cached ``reduced_ukf.csv`` (no draws are run; every other
+column stays as it is), with the date and the load average in both files' ``filter_s`` line.
 """
 from __future__ import annotations
 
@@ -48,7 +52,12 @@ def main(argv=None):
     p.add_argument("--time-cases", default=None, help="the cases to time (default all of --cases; others NaN)")
     p.add_argument("--no-times", action="store_true", help="leave the filter times out (NaN)")
     p.add_argument("--out", default=None, help="folder for the two CSV files (default data/results)")
+    p.add_argument("--times-only", action="store_true",
+                   help="only time the filters and write the times into the cached table's filter_s column")
+    p.add_argument("--repeats", type=int, default=1, help="timed rounds per case (the best is kept; default 1)")
     args = p.parse_args(argv)
+    if args.times_only:
+        return times_only(args)
 
     from mwd import __version__, metrics, montecarlo, reduced, scenarios
     from mwd.paths import DATA_DIR
@@ -88,6 +97,47 @@ def main(argv=None):
     reduced.write_csv(draws[cols], out / Path(reduced.DRAWS_FILE).name, prov)
     print(table.to_string())
     print(f"written to {out} in {time.time() - t0:.0f} s")
+    return 0
+
+
+def times_only(args):
+    """``--times-only``: the filters timed side by side on each case, written into the cached table's filter_s."""
+    import os
+
+    import numpy as np
+
+    from mwd import reduced
+    from mwd.paths import DATA_DIR
+
+    cases = args.cases.split(",")
+    filters = args.filters.split(",")
+    src = DATA_DIR / "results"
+    out = Path(args.out) if args.out else src
+    table, prov = reduced.read_csv(src / Path(reduced.TABLE_FILE).name)
+    loads = [os.getloadavg()[0]]
+    table["filter_s"] = table["filter_s"].astype(float)
+    for case in cases:
+        times = reduced.filter_times(case, filters, seed=args.seeds[0], repeats=args.repeats)
+        loads.append(os.getloadavg()[0])
+        for f, sec in times.items():
+            table.loc[(table.case == case) & (table["filter"] == f), "filter_s"] = sec
+        print(f"{case}: " + ", ".join(f"{f} {sec:.2f} s" for f, sec in times.items())
+              + f" (load average {loads[-1]:.1f})", flush=True)
+    measured = (f"{time.strftime('%Y-%m-%d', time.gmtime())}, load average {min(loads):.1f}-{max(loads):.1f} "
+                f"on {os.cpu_count()} cores, tools/results_reduced.py --times-only")
+    prov.pop("filter_s measured", None)
+    prov = dict(sum(([(k, v)] + ([("filter_s measured", measured)] if k == "filter_s" else []) for k, v in prov.items()),
+                    []))
+    reduced.write_csv(table, out / Path(reduced.TABLE_FILE).name, prov)
+    draws_in = src / Path(reduced.DRAWS_FILE).name  # the draws unchanged: only the provenance line added
+    lines = [ln for ln in draws_in.read_text().splitlines(keepends=True) if not ln.startswith("# filter_s measured:")]
+    at = next(i for i, ln in enumerate(lines) if ln.startswith("# filter_s:")) + 1
+    lines.insert(at, f"# filter_s measured: {measured}\n")
+    (out / draws_in.name).write_text("".join(lines))
+    wide = table.pivot(index="case", columns="filter", values="filter_s")
+    if {"ukf", "ukf-reduced"} <= set(wide.columns):
+        print((wide["ukf-reduced"] / wide["ukf"]).rename("reduced / full").to_string(float_format=lambda v: f"{v:.3f}"))
+    print(f"written to {out}; load averages {np.round(loads, 1).tolist()}")
     return 0
 
 
