@@ -46,6 +46,7 @@ def _child(filter_name, out):
     t0, c0 = time.perf_counter(), time.process_time()
     from mwd import cli
 
+    getattr(cli, "_import_numerics", lambda: None)()  # what simulate imports (the command line imports it lazily)
     t_imp, c_imp = time.perf_counter() - t0, time.process_time() - c0
     rc = cli.main(["simulate", "case1", "--filter", filter_name, "--out", out])
     print(json.dumps({"records": records, "import_wall": t_imp, "import_cpu": c_imp, "rc": rc,
