@@ -359,7 +359,9 @@ class Measured:
     constants: dict
     terms: tuple
     #: ENU velocity (m/s) of the tool's vibration at each reference sample (n + 1 rows), zero at the first: the
-    #: integral of the real vibration specific force, which the reference path (the mean motion) leaves out
+    #: integral of the real vibration specific force, which the reference path (the mean motion) leaves out;
+    #: None without vibration, or where :func:`corrupt` was told not to compute it (a scenario whose errors are
+    #: taken against the mean path, :func:`mwd.scenarios.run`)
     vibration_velocity: np.ndarray | None = None
 
 
