@@ -126,8 +126,10 @@ def times_only(args):
     measured = (f"{time.strftime('%Y-%m-%d', time.gmtime())}, load average {min(loads):.1f}-{max(loads):.1f} "
                 f"on {os.cpu_count()} cores, tools/results_reduced.py --times-only")
     prov.pop("filter_s measured", None)
-    prov = dict(sum(([(k, v)] + ([("filter_s measured", measured)] if k == "filter_s" else []) for k, v in prov.items()),
-                    []))
+    items = []
+    for k, v in prov.items():  # the new line right after the filter_s line
+        items += [(k, v)] + ([("filter_s measured", measured)] if k == "filter_s" else [])
+    prov = dict(items)
     reduced.write_csv(table, out / Path(reduced.TABLE_FILE).name, prov)
     draws_in = src / Path(reduced.DRAWS_FILE).name  # the draws unchanged: only the provenance line added
     lines = [ln for ln in draws_in.read_text().splitlines(keepends=True) if not ln.startswith("# filter_s measured:")]
