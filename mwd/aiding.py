@@ -42,6 +42,10 @@ from .kinematics import DRILLING, Reference
 from .survey import direction_nev, dogleg, ratio_factor
 from .units import DEG, wrap_2pi
 
+#: what the magnetometer headings' errors are (:attr:`AidingConfig.heading_error`)
+HEADING_ERRORS = ("sensors", "white")
+
+
 @dataclass(frozen=True)
 class AidingConfig:
     """Accuracy and timing of the external measurements (Table 5-3 defaults).
@@ -121,6 +125,11 @@ class AidingConfig:
         CUPT start from the true path at the measured depth. ``"survey"``:
         from the minimum-curvature chain of the tool's own station surveys
         (:mod:`mwd.survey_mode`), nothing of the true path.
+    heading_error : {"sensors", "white"}
+        ``"sensors"``: each heading is computed from the measured sensors, so the errors of one stop are
+        nearly one error. ``"white"``: the true heading plus independent white noise of the variance the
+        filter gives that heading (:func:`white_headings`), a truth made to match the filter's model (to
+        measure what the shared error costs the filter's consistency).
     """
 
     md_sigma: float = 0.2
@@ -146,10 +155,13 @@ class AidingConfig:
     hwd_correlation: str = "stand"
     hwd_calibrate_stations: bool = False
     station_coordinates: str = "truth"
+    heading_error: str = "sensors"
 
     def __post_init__(self):
         if self.station_coordinates not in ("truth", "survey"):
             raise ValueError(f"station_coordinates: {self.station_coordinates!r} must be 'truth' or 'survey'")
+        if self.heading_error not in HEADING_ERRORS:
+            raise ValueError(f"heading_error: {self.heading_error!r} must be one of {', '.join(HEADING_ERRORS)}")
         for name in ("md_sigma", "md_corr_time", "zupt_sigma", "heading_sigma", "lateral_velocity_sigma",
                      "position_floor", "update_rate", "heading_average"):
             v = getattr(self, name)
@@ -465,3 +477,65 @@ def heading_sigma_from_sensors(f_b, B_b, model, temperature_offset=0.0, temperat
             grad = 0.5 * (wrap_2pi(plus - h0 + math.pi) - wrap_2pi(minus - h0 + math.pi)) / step
             var += grad**2 * v[:, i]
     return np.sqrt(var)
+
+
+def white_headings(meas: Measurements, ref: Reference, rng) -> Measurements:
+    """The measurements with every magnetometer heading replaced by the true one plus white noise.
+
+    The noise of each heading has the variance the filter's heading update
+    gives it (:mod:`mwd.updates`): the station's heading variance,
+    times the number of headings of its stop with ``heading_per_stop``. A
+    filter whose other models are right is then consistent in heading: the
+    truth is what the filter assumes. The true heading is the azimuth of the
+    reference attitude at the epoch's last sample (the bearing of body z,
+    azimuth plus gravity toolface, where the measured heading is a bearing);
+    at rest the attitude does not change within an epoch.
+
+    Parameters
+    ----------
+    meas : Measurements
+        From :func:`make_measurements` (epoch and station headings).
+    ref : Reference
+        The true run.
+    rng : numpy.random.Generator
+        The noise's own stream: the other draws stay as they are.
+
+    Returns
+    -------
+    Measurements
+        A copy with ``epoch_heading`` and ``heading`` replaced where they are finite.
+    """
+    from dataclasses import replace  # noqa: PLC0415
+
+    from .attitude import inc_azi_tf_from_C_bn  # noqa: PLC0415
+
+    cfg = meas.config
+    sigma = np.full(len(meas.heading), cfg.heading_sigma) if meas.heading_sigma is None else \
+        np.asarray(meas.heading_sigma, float)
+
+    def truth(k, bearing):
+        _, azi, tf = inc_azi_tf_from_C_bn(ref.C_bn(np.asarray(k, np.int64)))
+        return wrap_2pi(np.where(bearing, azi + tf, azi))
+
+    out = {}
+    eh = np.asarray(meas.epoch_heading, float) if meas.epoch_heading is not None else None
+    if eh is not None:
+        ok = np.isfinite(eh)
+        var = sigma[np.asarray(meas.station_id)[ok]] ** 2
+        if cfg.heading_mode == "epoch" and cfg.heading_per_stop:
+            every = (np.asarray(meas.mode) != DRILLING) & ok
+            per_stop = np.bincount(np.asarray(meas.station_id)[every],
+                                   minlength=int(np.max(meas.station_id, initial=0)) + 1)
+            var = var * per_stop[np.asarray(meas.station_id)[ok]]
+        new = eh.copy()
+        new[ok] = wrap_2pi(truth(meas.k[ok], np.asarray(meas.epoch_heading_is_bearing, bool)[ok])
+                           + rng.normal(0.0, 1.0, int(ok.sum())) * np.sqrt(var))
+        out["epoch_heading"] = new
+    h = np.asarray(meas.heading, float)
+    ok = np.isfinite(h) & (np.asarray(meas.heading_epoch) >= 0)
+    new = h.copy()
+    new[ok] = wrap_2pi(truth(meas.k[np.asarray(meas.heading_epoch)[ok]], np.asarray(meas.heading_is_bearing)[ok])
+                       + rng.normal(0.0, 1.0, int(ok.sum())) * sigma[ok])
+    out["heading"] = new
+    return replace(meas, **out)
+

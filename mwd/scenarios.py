@@ -10,7 +10,7 @@ independent seed sequences.
 
 File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
 
-    name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating)
+    name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating|vibrating_band)
     plan: a file in data/ (or a path)
     schedule: speed_mps, stop_s, rate_hz, toolface_rate_deg_s, initial_s
     sensors: preset, terms (list, default all), g_compensation (the gyros' g-sensitivity compensated with the
@@ -30,7 +30,9 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         or none; default stand), hwd_calibrate_stations (the stops' readings less the cross-axial biases the turns
         of the stand before measured; default false)
         station_coordinates (truth|survey: the true path at the measured depth, the thesis' assumption and
-        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`)
+        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`),
+        heading_error (sensors|white: the headings from the measured sensors, the default, or the true heading
+        plus white noise of the variance the filter gives each heading, :func:`mwd.aiding.white_headings`)
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
@@ -88,12 +90,14 @@ _SECTIONS = {
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s",
                "lateral_velocity_sigma_mps", "position_floor_m",
                "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations",
-               "station_coordinates"),
+               "station_coordinates", "heading_error"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
                "q_ba", "q_pos", "alpha"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
+#: what the velocity errors are taken against (:attr:`Scenario.velocity_truth`)
+VELOCITY_TRUTHS = ("mean", "vibrating", "vibrating_band")
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -125,7 +129,10 @@ class Scenario:
     source: str = ""
     #: what the velocity errors are taken against: ``"mean"``, the reference (the mean path, as the thesis),
     #: or ``"vibrating"``, the reference plus the vibration the tool makes
-    #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows
+    #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows, or
+    #: ``"vibrating_band"``, the same vibration velocity kept to the vibration band (filtered forward and back by
+    #: the band's filter): the slowly varying remainder its integral keeps where the level changes is left to the
+    #: errors (:func:`mwd.sensors.vibration_velocity` with ``sos``)
     velocity_truth: str = "mean"
     #: what the filter does about shocks (:mod:`mwd.shocks`; off unless the file asks)
     shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
@@ -304,7 +311,8 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             heading_while_drilling=an["heading_while_drilling"].boolean(None),
             hwd_correlation=an["hwd_correlation"].choice(heading.CORRELATIONS, None),
             hwd_calibrate_stations=an["hwd_calibrate_stations"].boolean(None),
-            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None)),
+            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None),
+            heading_error=an["heading_error"].choice(aiding.HEADING_ERRORS, None)),
         outages=_outages(an, t_end))
     hw = an["hwd_window_s"]
     if not hw.missing or acfg.heading_while_drilling:
@@ -343,7 +351,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     with dn.reported():
         magnetics.parse_date(date)
     seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
-    truth = root["velocity_truth"].choice(("mean", "vibrating"), "mean")
+    truth = root["velocity_truth"].choice(VELOCITY_TRUTHS, "mean")
     sd = sec["shock_detection"]
     with sd.reported():
         detection = shocks.ShockDetection(**_given(
@@ -436,6 +444,13 @@ def error_free(scn: Scenario) -> ErrorFree:
 
 def vibration_truth(scn: Scenario, measured):
     """The vibration velocity the errors are taken against (None: the mean path), by ``scn.velocity_truth``."""
+    if scn.velocity_truth == "vibrating_band" and measured.vibration_velocity is not None:
+        from scipy import signal  # noqa: PLC0415
+
+        lo, hi = scn.environment.vibration_band
+        nyq = 0.5 / measured.imu.dt
+        sos = signal.butter(4, [lo / nyq, hi / nyq], btype="bandpass", output="sos")
+        return signal.sosfiltfilt(sos, measured.vibration_velocity, axis=0)
     return measured.vibration_velocity if scn.velocity_truth == "vibrating" else None
 
 
@@ -516,6 +531,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stat
                                         scn.environment.vibration_band)} if acfg.heading_while_drilling else {}))
     if survey:  # the station coordinates from the tool's own surveys, filled in by the filter loop
         meas = survey_mode.apply(meas, ref, sdraw, well_m, acfg)
+    if acfg.heading_error == "white":  # the headings as the filter models them, from a stream of their own
+        meas = aiding.white_headings(meas, ref, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(3,))))
     timings["aiding and alignment"] = time.perf_counter() - t0
     return shared, measured, meas, field_
 
