@@ -1,0 +1,294 @@
+"""Which term breaks the filters' consistency: Monte Carlo ablations of a consistent scenario.
+
+The consistent scenarios (``case1_consistent_md``, ``case3_consistent_md``)
+still fail the consistency goal (the average NEES of each state group inside
+its 95 % bounds at 90 % of the kept epochs, :mod:`mwd.consistency`). An
+ablation (:data:`ABLATIONS`) changes one thing of the scenario and the same
+draws (the same seeds: every sensor error term and the aiding draw from their
+own streams, so switching one off leaves the others as they were) are run
+again:
+
+* a *truth* ablation removes one term of the simulated truth, or makes it
+  what the filter's model says it is (a sensor error term switched off via
+  ``sensors.terms``; the velocity truth's slowly varying vibration remainder
+  left to the errors, ``velocity_truth: vibrating_band``; the magnetometer
+  headings given white errors of the variance the filter assumes,
+  ``aiding.heading_error: white``). The NEES share it gains is what that
+  term costs the filter;
+* a *filter* ablation changes only the filter's noise or configuration (no
+  state is added): a fix, where one works.
+
+:func:`run` makes the draws (:func:`mwd.montecarlo.run_job`, resumable: one
+output folder per case and ablation), :func:`summarize` reduces each job to
+the share of kept epochs inside, above and below the bounds per group, over
+all kept epochs and while drilling and at rest, :func:`write_results` writes
+the cache (:data:`TABLE_FILE`, :data:`DRAWS_FILE`, :data:`EPOCHS_FILE` in
+``data/results``, each opening with ``#`` provenance lines: package version,
+seeds and each job's scenario hash) and :func:`read_results` reads it back,
+refusing a stale one. ``python tools/results_consistency.py`` remakes it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import __version__, consistency, filters, metrics, montecarlo, scenarios
+from .files import comment_fields
+from .kinematics import DRILLING
+from .paths import DATA_DIR
+
+#: the state groups of the consistency goal
+GROUPS = ("position", "velocity", "attitude", "heading")
+#: the cached tables (in ``data/results``)
+TABLE_FILE = "consistency_ablations.csv"
+DRAWS_FILE = "consistency_ablations_draws.csv"
+EPOCHS_FILE = "consistency_ablations_epochs.csv"
+#: the scenarios ablated
+CASES = ("case1_consistent_md", "case3_consistent_md")
+REMEDY = "run tools/results_consistency.py"
+
+
+def _without(term):
+    def apply(scn):
+        if term not in scn.terms:
+            raise ValueError(f"ablation: the scenario {scn.name!r} has no sensor term {term!r} to switch off")
+        return replace(scn, terms=tuple(t for t in scn.terms if t != term))
+    return apply
+
+
+def _aiding(**kw):
+    return lambda scn: replace(scn, aiding=replace(scn.aiding, **kw))
+
+
+@dataclass(frozen=True)
+class Ablation:
+    """One change of a scenario: ``kind`` ``"truth"`` or ``"filter"``, a reader's ``label``, ``apply(scn)``."""
+
+    name: str
+    kind: str
+    label: str
+    apply: object
+
+    def __call__(self, scn):
+        return self.apply(scn)
+
+
+def _chain(*names):
+    def apply(scn):
+        for n in names:
+            scn = ABLATIONS[n](scn)
+        return scn
+    return apply
+
+
+#: the ablations, by name; ``baseline`` is the scenario as it is
+ABLATIONS = {a.name: a for a in (
+    Ablation("baseline", "-", "the scenario as it is", lambda scn: scn),
+    Ablation("vibration_remainder", "truth", "the vibration velocity's slow remainder left to the errors "
+             "(velocity truth kept to the vibration band)", lambda scn: replace(scn, velocity_truth="vibrating_band")),
+    Ablation("no_vibration", "truth", "no drilling vibration (sensor term vibration off)", _without("vibration")),
+    Ablation("heading_white", "truth", "magnetometer headings with white errors of the filter's variance "
+             "(no error shared within a stop)", _aiding(heading_error="white")),
+    Ablation("no_g_sensitivity", "truth", "no gyro g-sensitivity (sensor term off)", _without("g_sensitivity")),
+    Ablation("no_scale_factor", "truth", "no scale factors (sensor term off)", _without("scale_factor")),
+    Ablation("no_temperature", "truth", "no temperature errors (sensor term off)", _without("temperature")),
+    Ablation("heading_station", "filter", "one magnetometer survey per stop instead of one heading a second "
+             "(aiding.heading_mode station)", _aiding(heading_mode="station")),
+    Ablation("from_sensors", "filter", "the filter's noise densities and bias sigmas from the sensor model "
+             "(filter.from_sensors)", lambda scn: replace(scn, filter=filters.config_from_sensors(
+                 scn.model, scn.environment, scn.filter))),
+    Ablation("rotation_noise", "filter", "gyro-bias process noise where the string starts or stops turning "
+             "(filter.rotation_noise)", lambda scn: replace(scn, rotation_noise=True)),
+)}
+
+
+def ablated(scn, name):
+    """The scenario ``scn`` with ablation ``name`` (a key of :data:`ABLATIONS`) applied."""
+    if name not in ABLATIONS:
+        raise ValueError(f"ablation: {name!r} is not one of {', '.join(ABLATIONS)}")
+    return ABLATIONS[name](scn)
+
+
+def job_name(case, name):
+    """The output folder's and the tables' key of one case and ablation: ``<case>/<ablation>``."""
+    return f"{case}/{name}"
+
+
+def run(case, names, seeds, work, filter_name="ekf", workers=1, progress=None):
+    """The draws of ``seeds`` of scenario ``case`` under each ablation of ``names``.
+
+    Each job runs into ``work/<case>/<ablation>`` (:func:`mwd.montecarlo.run_job` with ``resume``: an
+    interrupted job continues). Returns ``{name: (draws, epochs)}``.
+    """
+    base = scenarios.load_scenario(case)
+    out = {}
+    for name in names:
+        scn = ablated(base, name)
+        folder = Path(work) / case / name
+        out[name] = montecarlo.run_job(scn, filter_name, len(seeds), folder, first_seed=int(seeds[0]),
+                                       workers=workers, resume=True, progress=progress)
+    return out
+
+
+def drilling_at(scn, t_s):
+    """Whether the tool is drilling at each of the times ``t_s`` (s): the mode of the filter epoch ending there."""
+    ref = scenarios.reference(scn)
+    k = np.clip(np.searchsorted(ref.t, np.asarray(t_s, float) - 1e-9), 0, len(ref.t) - 1)
+    return np.asarray(ref.mode)[k] == DRILLING
+
+
+def draw_rows(draws, epochs):
+    """Per draw: seed, positive definiteness, the RMS columns and the mean over its kept epochs of each group's
+    NEES (``mean_nees_<group>``): what the test reruns bit for bit."""
+    mean = epochs.groupby("seed")[[f"nees_{g}" for g in GROUPS]].mean()
+    rows = draws[["seed", "positive_definite", *metrics.RMS_COLUMNS]].set_index("seed")
+    rows = rows.join(mean.rename(columns=lambda c: "mean_" + c))
+    return rows.reset_index()
+
+
+def average(epochs, drilling):
+    """Per kept epoch the average NEES of each group over the draws (:func:`mwd.consistency.average_nees`), with
+    ``drilling`` (bool, one per kept epoch of the index) as a column."""
+    vals = epochs.rename(columns={f"nees_{g}": g for g in GROUPS})
+    avg = consistency.average_nees(vals[["seed", "t_s", *GROUPS]], epochs.seed.nunique(),
+                                   {g: montecarlo.NEES_DOF[g] for g in GROUPS})
+    avg["drilling"] = np.asarray(drilling, bool)
+    return avg
+
+
+def summarize(avg):
+    """Share of kept epochs inside, above and below the 95 % bounds (%), the median and the epochs, per group and
+    mode (``all``, ``drilling``, ``at rest``): a long table, one row per group and mode."""
+    rows = []
+    for mode, m in (("all", np.ones(len(avg), bool)), ("drilling", avg.drilling.to_numpy()),
+                    ("at rest", ~avg.drilling.to_numpy())):
+        v = consistency.verdict(avg[m], GROUPS)
+        for g in GROUPS:
+            rows.append({"group": g, "mode": mode, "inside_pct": 100 * float(v.loc[g, "inside"]),
+                         "above_pct": 100 * float(v.loc[g, "above"]), "below_pct": 100 * float(v.loc[g, "below"]),
+                         "median": float(v.loc[g, "median"]), "epochs": int(v.loc[g, "epochs"])})
+    return pd.DataFrame(rows)
+
+
+def _write(path, frame, head, float_format=None):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write("".join(f"# {k}: {v}\n" for k, v in head.items()))
+        frame.to_csv(f, index=False, float_format=float_format)
+    os.replace(tmp, path)
+
+
+def write_results(jobs, seeds, folder=None, filter_name="ekf"):
+    """Write the cache from ``jobs`` (``{(case, name): (draws, epochs)}``, :func:`run`), all of ``seeds``.
+
+    :data:`TABLE_FILE`: :func:`summarize` of each job; :data:`DRAWS_FILE`: :func:`draw_rows` of every draw
+    (floats as pandas writes them: they read back bit for bit); :data:`EPOCHS_FILE`: the average NEES of each
+    group at each kept epoch (5 digits, for the figures). Returns the table file's path.
+    """
+    folder = DATA_DIR / "results" if folder is None else Path(folder)
+    seeds = [int(s) for s in seeds]
+    head = {"made by": "tools/results_consistency.py", "package version": __version__,
+            "filter": filter_name, "seeds": f"{seeds[0]}-{seeds[-1]}", "draws": len(seeds)}
+    tables, rows, eps = [], [], []
+    for (case, name), (draws, epochs) in jobs.items():
+        have = sorted(int(s) for s in draws.seed)
+        if have != seeds:
+            raise ValueError(f"{job_name(case, name)}: the draws hold {len(have)} seeds, the cache wants {seeds[0]}-"
+                             f"{seeds[-1]}")
+        scn = ablated(scenarios.load_scenario(case), name)
+        head[f"scenario hash {job_name(case, name)}"] = montecarlo.scenario_hash(scn)
+        avg = average(epochs, drilling_at(scn, np.unique(epochs.t_s)))
+        key = {"case": case, "ablation": name}
+        tables.append(summarize(avg).assign(**key))
+        rows.append(draw_rows(draws, epochs).assign(**key))
+        eps.append(avg[[*GROUPS, "drilling"]].reset_index().assign(**key))
+    first = ["case", "ablation"]
+    order = lambda f: f[first + [c for c in f.columns if c not in first]]  # noqa: E731
+    _write(folder / DRAWS_FILE, order(pd.concat(rows, ignore_index=True)), head)
+    _write(folder / EPOCHS_FILE, order(pd.concat(eps, ignore_index=True)), head, "%.5g")
+    _write(folder / TABLE_FILE, order(pd.concat(tables, ignore_index=True)), head)
+    return folder / TABLE_FILE
+
+
+@dataclass
+class Cache:
+    """The cached ablations (:func:`read_results`)."""
+
+    #: provenance (the ``#`` lines of the table file)
+    meta: dict
+    #: :func:`summarize` of every job, with ``case`` and ``ablation`` columns
+    table: pd.DataFrame
+    #: :func:`draw_rows` of every draw
+    draws: pd.DataFrame
+    #: the average NEES per kept epoch (``case``, ``ablation``, ``t_s``, the groups, ``drilling``)
+    epochs: pd.DataFrame
+
+    @property
+    def runs(self) -> int:
+        """The number of draws of each job."""
+        return int(self.meta["draws"])
+
+    def inside(self, mode="all") -> pd.DataFrame:
+        """Share inside the bounds (%) per job: index (case, ablation), one column per group."""
+        t = self.table[self.table["mode"] == mode]
+        return t.pivot_table(index=["case", "ablation"], columns="group", values="inside_pct", sort=False)[
+            list(GROUPS)]
+
+    def average(self, case, name) -> pd.DataFrame:
+        """One job's average NEES per kept epoch with its 95 % bounds (the form :func:`mwd.plots.nees_figure`
+        takes)."""
+        e = self.epochs[(self.epochs.case == case) & (self.epochs.ablation == name)].set_index("t_s")
+        if e.empty:
+            raise ValueError(f"{EPOCHS_FILE}: no epochs of {job_name(case, name)}")
+        out = e[[*GROUPS, "drilling"]].copy()
+        for g in GROUPS:
+            out[f"{g}_lo"], out[f"{g}_hi"] = consistency.chi2_bounds(self.runs, montecarlo.NEES_DOF[g])
+        return out
+
+
+def read_results(folder=None, check=True) -> Cache:
+    """The cached ablations; ValueError naming the file when it is missing, was made by another package version,
+    or (``check``) a job's scenario no longer hashes as it did."""
+    folder = DATA_DIR / "results" if folder is None else Path(folder)
+    path = folder / TABLE_FILE
+    meta = comment_fields(path, REMEDY)
+    if check:
+        if meta.get("package version") != __version__:
+            raise ValueError(f"{path}: made by package version {meta.get('package version')!r}, this is "
+                             f"{__version__!r}; {REMEDY}")
+        for key, h in meta.items():
+            if key.startswith("scenario hash "):
+                case, name = key[len("scenario hash "):].split("/")
+                now = montecarlo.scenario_hash(ablated(scenarios.load_scenario(case), name))
+                if now != h:
+                    raise ValueError(f"{path}: the scenario of {case}/{name} has changed since the file was made; "
+                                     f"{REMEDY}")
+    for f in (DRAWS_FILE, EPOCHS_FILE):
+        comment_fields(folder / f, REMEDY)
+    return Cache(meta, pd.read_csv(path, comment="#"), pd.read_csv(folder / DRAWS_FILE, comment="#"),
+                 pd.read_csv(folder / EPOCHS_FILE, comment="#"))
+
+
+def term_table(cache: Cache, case, names=None, mode="all") -> pd.DataFrame:
+    """The reader's table of one case: per ablation (rows, in :data:`ABLATIONS` order) and group, the share of
+    kept epochs inside the bounds (%) with the term (the baseline) and without it (the ablation), and the gain.
+
+    Returns a DataFrame, index the ablations' names, columns ``(group, "with")``, ``(group, "without")``,
+    ``(group, "gain")``.
+    """
+    ins = cache.inside(mode).loc[case]
+    names = [n for n in ABLATIONS if n != "baseline" and n in ins.index] if names is None else list(names)
+    base = ins.loc["baseline"]
+    cols = {}
+    for g in GROUPS:
+        cols[(g, "with")] = pd.Series(base[g], index=names)
+        cols[(g, "without")] = ins.loc[names, g]
+        cols[(g, "gain")] = ins.loc[names, g] - base[g]
+    return pd.DataFrame(cols)
