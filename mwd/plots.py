@@ -1541,3 +1541,69 @@ def survey_budget_figure(table, columns=(("lateral_share", "lateral"), ("tvd_sha
     ax.legend(loc="lower right")
     fig.tight_layout()
     return fig
+
+
+def consistency_ablation_figure(tables, goal=90.0):
+    """Share of kept epochs inside the NEES bounds (%) under each ablation, per group, one panel per case.
+
+    ``tables``: case title -> :func:`mwd.ablation.term_table` (index the ablations' labels; columns
+    ``(group, "with")`` and ``(group, "without")``). Each group has its own marker and colour, drawn a little
+    above or below the row so none hides another; the dashed line of its colour is the scenario as it is
+    (the share with every term), the grey line the goal.
+    """
+    import matplotlib.pyplot as plt
+
+    groups = list(dict.fromkeys(g for g, _ in next(iter(tables.values())).columns))
+    markers = "osD^v"
+    fig, axs = plt.subplots(1, len(tables), figsize=(9.2, 0.42 * len(next(iter(tables.values()))) + 1.9),
+                            sharey=True, squeeze=False)
+    for ax, (title, t) in zip(axs[0], tables.items()):
+        y = np.arange(len(t))
+        for k, g in enumerate(groups):
+            off = (k - (len(groups) - 1) / 2) * 0.16
+            ax.plot(t[(g, "without")], y + off, markers[k % len(markers)], color=f"C{k}", ms=5,
+                    label=f"{g}, with the change")
+            ax.axvline(float(t[(g, "with")].iloc[0]), color=f"C{k}", ls="--", lw=0.9, alpha=0.8,
+                       label=f"{g}, as it is")
+        ax.axvline(goal, color="0.5", lw=2, alpha=0.5, label=f"goal ({goal:g} %)")
+        ax.set_yticks(y, list(t.index))
+        ax.set_xlim(0, 100)
+        ax.set_xlabel("epochs with the average NEES inside its 95 % bounds (%)")
+        ax.set_title(title)
+        ax.grid(axis="x", alpha=0.3)
+    axs[0, 0].invert_yaxis()
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.07 + 0.02 * len(groups), 1, 1))
+    return fig
+
+
+def nees_compare_figure(averages, groups=("velocity", "heading"), drilling=None):
+    """Average NEES over time of several runs of one scenario (``averages``: label -> the form of
+    :func:`mwd.plots.nees_figure`), one panel per group, with the 95 % bounds (grey) of the first.
+
+    Lines are semi-transparent and drawn in order, the first at the back. ``drilling`` (bool per kept epoch of
+    the first average), when given, marks the drilling epochs with a strip at the bottom of each panel.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(len(groups), 1, figsize=(8, 2.1 * len(groups) + 0.4), sharex=True, squeeze=False)
+    first = next(iter(averages.values()))
+    for ax, g in zip(axs[:, 0], groups):
+        t0 = first.index.to_numpy() / HOUR
+        ax.fill_between(t0, first[f"{g}_lo"], first[f"{g}_hi"], color="0.8", label="95 % bounds")
+        for k, (label, a) in enumerate(averages.items()):
+            v = a[g].to_numpy()
+            ok = np.isfinite(v)
+            ax.plot(a.index.to_numpy()[ok] / HOUR, v[ok], lw=0.8, color=f"C{k}", alpha=0.75, label=label)
+        if drilling is not None:
+            d = np.asarray(drilling, bool)
+            ax.plot(t0[d], np.full(d.sum(), 0.03), "|", color="k", ms=3, alpha=0.4, label="drilling",
+                    transform=ax.get_xaxis_transform())
+        ax.set_yscale("log")
+        ax.set_ylabel(f"{g}\naverage NEES")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(loc="upper right", fontsize=7, ncol=2)
+    axs[-1, 0].set_xlabel("time (h)")
+    fig.tight_layout()
+    return fig
