@@ -102,9 +102,20 @@ ABLATIONS = {a.name: a for a in (
     Ablation("from_sensors", "filter", "the filter's noise densities and bias sigmas from the sensor model "
              "(filter.from_sensors)", lambda scn: replace(scn, filter=filters.config_from_sensors(
                  scn.model, scn.environment, scn.filter))),
+    Ablation("attitude_rest_noise", "filter", "the attitude process noise at rest from the gyros' quiet angle "
+             "random walk, Table 5-1's while drilling (filter.q_att_rest)", lambda scn: replace(
+                 scn, q_att_rest=quiet_attitude_noise(scn))),
     Ablation("rotation_noise", "filter", "gyro-bias process noise where the string starts or stops turning "
              "(filter.rotation_noise)", lambda scn: replace(scn, rotation_noise=True)),
 )}
+
+
+def quiet_attitude_noise(scn):
+    """The gyros' angle random walk at the scenario's stationary vibration level, ``white_noise (1 + n_V V)``
+    (eq. 4.10; rad/sqrt(s)), at most the filter's ``q_att``: the attitude noise density at rest."""
+    g = scn.model.gyro
+    level = scn.environment.vibration_stationary if "vibration" in scn.terms else 0.0
+    return min(g.white_noise * (1.0 + g.vibration_noise * level), scn.filter.q_att)
 
 
 def ablated(scn, name):

@@ -39,7 +39,9 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
         reported position covariance, mwd.filters.consider_md_error), md_error_state (true: the MD error a
         16th filter state, mwd.updates.md_state_table; needs consider_md_error off), rotation_noise (gyro-bias
-        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false)
+        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false),
+        q_att_rest (the attitude noise density at rest, rad/sqrt(s), at most q_att, which then holds while
+        drilling only; default none: q_att throughout)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -93,7 +95,7 @@ _SECTIONS = {
                "station_coordinates", "heading_error"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
-               "q_ba", "q_pos", "alpha"),
+               "q_ba", "q_pos", "alpha", "q_att_rest"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 #: what the velocity errors are taken against (:attr:`Scenario.velocity_truth`)
@@ -145,6 +147,9 @@ class Scenario:
     #: the shared survey errors of ``aiding.station_coordinates: survey`` (:mod:`mwd.survey_mode`; None: the
     #: defaults of :class:`mwd.survey_mode.SurveyConfig`)
     survey: survey_mode.SurveyConfig | None = None
+    #: the attitude process noise density at rest (rad/sqrt(s), at most ``filter.q_att``, which then holds while
+    #: drilling only: :func:`mode_attitude_noise`); None: ``filter.q_att`` throughout
+    q_att_rest: float | None = None
 
 
 def _given(**kw):
@@ -335,7 +340,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise")
+    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_att_rest")
     with fn.reported():
         fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                        **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
@@ -364,9 +369,13 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
                                                 profile.stations.t_start_s.to_numpy())
     scfg = None if root["survey"].missing else survey_mode.survey_from_node(root["survey"])
+    q_rest = fn["q_att_rest"].number(None, positive=True)
+    if q_rest is not None and q_rest > fcfg.q_att:
+        fn["q_att_rest"].fail(f"{q_rest:g} rad/sqrt(s) is more than q_att {fcfg.q_att:g}: the drilling noise is "
+                              "q_att, the rest noise at most that")
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
                     alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg, gcomp,
-                    fn["rotation_noise"].boolean(False), scfg)
+                    fn["rotation_noise"].boolean(False), scfg, q_rest)
 
 
 def load_scenario(path) -> Scenario:
@@ -567,7 +576,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     if stations_only:  # the station-only MWD survey of these draws (mwd.survey_mode.mwd_from_run): no filter
         return Result(scn, filter_name, seed, ref, measured, meas, None, None, None, timings, reference_field=field_)
     t0 = time.perf_counter()
-    filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
+    fcfg = scn.filter if scn.q_att_rest is None else replace(scn.filter, q_att=scn.q_att_rest)
+    filt = _FILTER_CLASSES[filter_name](x0, fcfg, **(filter_options or {}))
     filt.t = ref.t[k0]
     filter_imu, recovery, spans = measured.imu, {}, None
     det = scn.shock_detection
@@ -578,6 +588,10 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         extra = heading.rotation_inflation(meas.mode[meas.k > k0], scn.schedule.toolface_rate, scn.model,
                                            (env.vibration_drilling, env.vibration_stationary)
                                            if "vibration" in scn.terms else (0.0, 0.0))
+        recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
+    if scn.q_att_rest is not None:
+        extra = mode_attitude_noise(meas.mode[meas.k > k0], scn.filter.q_att, scn.q_att_rest,
+                                    1.0 / scn.aiding.update_rate)
         recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
     consider = scn.filter.consider_md_error
     est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress,
@@ -599,6 +613,20 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
                                                         vibration_velocity=vibration_truth(scn, measured))
         res.smoothed_rms = metrics.rms(res.smoothed_errors)
     return res
+
+
+def mode_attitude_noise(mode, q_att, q_att_rest, dt):
+    """Attitude variances (rad^2) added at each drilling epoch to a filter run with the rest noise ``q_att_rest``.
+
+    The filter's own attitude noise density is ``q_att_rest`` (rad/sqrt(s)); at each drilling epoch
+    (``mode`` (m,), ``mwd.kinematics.DRILLING``) ``(q_att^2 - q_att_rest^2) dt`` is added to each attitude
+    variance, so the density while drilling is ``q_att``. Returns an (m, 15) array, zero but for columns 6-8.
+    """
+    if q_att_rest > q_att:
+        raise ValueError(f"q_att_rest: {q_att_rest!r} must not be more than q_att {q_att!r}")
+    out = np.zeros((len(mode), filters.N_STATES))
+    out[np.asarray(mode) == kinematics.DRILLING, filters.ATT] = (q_att ** 2 - q_att_rest ** 2) * dt
+    return out
 
 
 def shock_recovery(scn: Scenario, measured, meas, k0):

@@ -110,3 +110,23 @@ def test_cached_ablation_draws_rerun_bit_for_bit(cache):
     want = cache.draws[(cache.draws.case == case) & (cache.draws.ablation == name) & cache.draws.seed.isin([1, 2])]
     want = want.drop(columns=["case", "ablation"]).reset_index(drop=True)
     pd.testing.assert_frame_equal(rows.reset_index(drop=True), want, check_exact=True, check_dtype=False)
+
+
+def test_attitude_noise_at_rest_only_lowers_the_rest_epochs():
+    """q_att_rest: the filter runs with it, and every drilling epoch gets back the difference to q_att."""
+    from mwd.filters import ATT
+    mode = np.array([DRILLING, 0, 0, DRILLING])
+    extra = scenarios.mode_attitude_noise(mode, 5e-4, 4e-4, 1.0)
+    np.testing.assert_allclose(extra[[0, 3]][:, ATT], (5e-4 ** 2 - 4e-4 ** 2))
+    assert not extra[[1, 2]].any() and not np.delete(extra, np.r_[ATT], axis=1).any()
+    with pytest.raises(ValueError, match="q_att_rest"):
+        scenarios.mode_attitude_noise(mode, 4e-4, 5e-4, 1.0)
+    d = {"plan": "thesis_table_5_4.yaml", "filter": {"q_att_rest": 4e-4}}
+    assert scenarios.scenario_from_dict(d).q_att_rest == 4e-4
+    with pytest.raises(ValueError, match="q_att_rest"):
+        scenarios.scenario_from_dict({"plan": "thesis_table_5_4.yaml", "filter": {"q_att_rest": 1e-3}})
+    base = scenarios.load_scenario("case1_consistent_md")
+    q = ablation.quiet_attitude_noise(base)
+    g = base.model.gyro
+    assert q == pytest.approx(g.white_noise * (1 + g.vibration_noise * base.environment.vibration_stationary))
+    assert q < base.filter.q_att
