@@ -16,6 +16,7 @@ parts:
       - file: book/ch05_1_ukf_cases
       - file: book/ch05_2_ekf_comparison
       - file: book/ch05_3_reduced_ukf
+      - file: book/ch05_4_consistency
       - file: book/ch06_conclusions
       - file: book/ch07_1_survey_baseline
       - file: book/ch07_2_ins_survey

@@ -7,8 +7,11 @@ and writes ``data/results/consistency_ablations.csv`` (the NEES shares per job, 
 ``consistency_ablations_epochs.csv`` (the average NEES per kept epoch), each opening with ``#``
 lines naming the package version, the seeds and each job's scenario hash.
 
-With the compiled EKF a draw of Case 1 takes some 5-10 s on one core: 50 draws of the 2 cases
-under 10 ablations take one to two hours with one worker.
+With the compiled EKF a draw takes some 6 s (Case 1) and 4 s (Case 3) on one idle core, several
+times that on a loaded one. The cache holds 30 draws of each case under the ablations the chapter
+discusses (``--seeds 1-30 --ablations baseline,heading_white,vibration_remainder,from_sensors,
+no_g_sensitivity,heading_station,attitude_rest_noise,no_vibration``): about 2.5 h with one worker on
+the shared machine it was made on.
 
 Usage: ``python tools/results_consistency.py [--cases case1_consistent_md,case3_consistent_md]
 [--ablations baseline,heading_white,...] [--seeds 1-50] [--work FOLDER] [--workers 1] [--write-only]``
