@@ -196,12 +196,17 @@ def _write(path, frame, head, float_format=None):
     os.replace(tmp, path)
 
 
+#: the ablations whose per-epoch averages the cache keeps (the chapter's figure of the NEES over time)
+EPOCH_JOBS = ("baseline", "vibration_remainder", "heading_white")
+
+
 def write_results(jobs, seeds, folder=None, filter_name="ekf"):
     """Write the cache from ``jobs`` (``{(case, name): (draws, epochs)}``, :func:`run`), all of ``seeds``.
 
     :data:`TABLE_FILE`: :func:`summarize` of each job; :data:`DRAWS_FILE`: :func:`draw_rows` of every draw
-    (floats as pandas writes them: they read back bit for bit); :data:`EPOCHS_FILE`: the average NEES of each
-    group at each kept epoch (5 digits, for the figures). Returns the table file's path.
+    (floats as pandas writes them: they read back bit for bit); :data:`EPOCHS_FILE`: for the ablations of
+    :data:`EPOCH_JOBS`, the average NEES of each group at each kept epoch (5 digits, for the figures), whether
+    the tool drills then and whether the epoch is a station update's. Returns the table file's path.
     """
     folder = DATA_DIR / "results" if folder is None else Path(folder)
     seeds = [int(s) for s in seeds]
@@ -216,10 +221,12 @@ def write_results(jobs, seeds, folder=None, filter_name="ekf"):
         scn = ablated(scenarios.load_scenario(case), name)
         head[f"scenario hash {job_name(case, name)}"] = montecarlo.scenario_hash(scn)
         avg = average(epochs, drilling_at(scn, np.unique(epochs.t_s)))
+        avg["station"] = epochs.groupby("t_s").station.any().reindex(avg.index).to_numpy()
         key = {"case": case, "ablation": name}
         tables.append(summarize(avg).assign(**key))
         rows.append(draw_rows(draws, epochs).assign(**key))
-        eps.append(avg[[*GROUPS, "drilling"]].reset_index().assign(**key))
+        if name in EPOCH_JOBS:
+            eps.append(avg[[*GROUPS, "drilling", "station"]].reset_index().assign(**key))
     first = ["case", "ablation"]
     order = lambda f: f[first + [c for c in f.columns if c not in first]]  # noqa: E731
     _write(folder / DRAWS_FILE, order(pd.concat(rows, ignore_index=True)), head)
@@ -238,7 +245,8 @@ class Cache:
     table: pd.DataFrame
     #: :func:`draw_rows` of every draw
     draws: pd.DataFrame
-    #: the average NEES per kept epoch (``case``, ``ablation``, ``t_s``, the groups, ``drilling``)
+    #: the average NEES per kept epoch (``case``, ``ablation``, ``t_s``, the groups, ``drilling``, ``station``: the
+    #: epoch of a station update)
     epochs: pd.DataFrame
 
     @property
@@ -258,7 +266,7 @@ class Cache:
         e = self.epochs[(self.epochs.case == case) & (self.epochs.ablation == name)].set_index("t_s")
         if e.empty:
             raise ValueError(f"{EPOCHS_FILE}: no epochs of {job_name(case, name)}")
-        out = e[[*GROUPS, "drilling"]].copy()
+        out = e[[*GROUPS, "drilling", "station"]].copy()
         for g in GROUPS:
             out[f"{g}_lo"], out[f"{g}_hi"] = consistency.chi2_bounds(self.runs, montecarlo.NEES_DOF[g])
         return out

@@ -1568,28 +1568,30 @@ def consistency_ablation_figure(tables, goal=90.0):
         ax.axvline(goal, color="0.5", lw=2, alpha=0.5, label=f"goal ({goal:g} %)")
         ax.set_yticks(y, list(t.index))
         ax.set_xlim(0, 100)
-        ax.set_xlabel("epochs with the average NEES inside its 95 % bounds (%)")
+        ax.set_xlabel("epochs inside the 95 % bounds (%)")
         ax.set_title(title)
         ax.grid(axis="x", alpha=0.3)
     axs[0, 0].invert_yaxis()
     handles, labels = axs[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.07 + 0.02 * len(groups), 1, 1))
+    fig.tight_layout(rect=(0, 0.15, 1, 1))
     return fig
 
 
-def nees_compare_figure(averages, groups=("velocity", "heading"), drilling=None):
-    """Average NEES over time of several runs of one scenario (``averages``: label -> the form of
-    :func:`mwd.plots.nees_figure`), one panel per group, with the 95 % bounds (grey) of the first.
+def nees_compare_figure(panels, drilling=None):
+    """Average NEES over time of several runs of one scenario, one panel per state group.
 
-    Lines are semi-transparent and drawn in order, the first at the back. ``drilling`` (bool per kept epoch of
-    the first average), when given, marks the drilling epochs with a strip at the bottom of each panel.
+    ``panels``: group -> {label: average}, each average in the form :func:`mwd.plots.nees_figure` takes
+    (index ``t_s`` in s; columns ``g``, ``g_lo``, ``g_hi``); the 95 % bounds (grey) are the first's. Lines are
+    semi-transparent and drawn in order, the first at the back. ``drilling`` (bool per kept epoch of the first
+    average of the first panel), when given, marks the drilling epochs with ticks at the bottom of each panel.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import ScalarFormatter
 
-    fig, axs = plt.subplots(len(groups), 1, figsize=(8, 2.1 * len(groups) + 0.4), sharex=True, squeeze=False)
-    first = next(iter(averages.values()))
-    for ax, g in zip(axs[:, 0], groups):
+    fig, axs = plt.subplots(len(panels), 1, figsize=(8, 2.3 * len(panels) + 0.4), sharex=True, squeeze=False)
+    for ax, (g, averages) in zip(axs[:, 0], panels.items()):
+        first = next(iter(averages.values()))
         t0 = first.index.to_numpy() / HOUR
         ax.fill_between(t0, first[f"{g}_lo"], first[f"{g}_hi"], color="0.8", label="95 % bounds")
         for k, (label, a) in enumerate(averages.items()):
@@ -1601,9 +1603,11 @@ def nees_compare_figure(averages, groups=("velocity", "heading"), drilling=None)
             ax.plot(t0[d], np.full(d.sum(), 0.03), "|", color="k", ms=3, alpha=0.4, label="drilling",
                     transform=ax.get_xaxis_transform())
         ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(plt.NullFormatter())
         ax.set_ylabel(f"{g}\naverage NEES")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(loc="upper right", fontsize=7, ncol=2)
+        ax.legend(loc="upper left", fontsize=7, ncol=2, framealpha=0.9)
     axs[-1, 0].set_xlabel("time (h)")
     fig.tight_layout()
     return fig

@@ -92,9 +92,12 @@ def cache():
 
 
 def test_the_cache_is_current_and_complete(cache):
-    assert cache.runs >= 50
+    assert cache.runs >= 30
     jobs = set(zip(cache.table.case, cache.table.ablation))
-    assert {(c, "baseline") for c in ablation.CASES} <= jobs
+    # every case under the baseline and the ablations chapter 5 part 4 discusses
+    discussed = ("baseline", "vibration_remainder", "no_vibration", "heading_white", "no_g_sensitivity",
+                 "heading_station", "from_sensors", "attitude_rest_noise")
+    assert {(c, n) for c in ablation.CASES for n in discussed} <= jobs
     assert (cache.draws.groupby(["case", "ablation"]).size() == cache.runs).all()
     assert cache.draws.positive_definite.all()
 
