@@ -78,14 +78,6 @@ class Ablation:
         return self.apply(scn)
 
 
-def _chain(*names):
-    def apply(scn):
-        for n in names:
-            scn = ABLATIONS[n](scn)
-        return scn
-    return apply
-
-
 #: the ablations, by name; ``baseline`` is the scenario as it is
 ABLATIONS = {a.name: a for a in (
     Ablation("baseline", "-", "the scenario as it is", lambda scn: scn),
