@@ -10,7 +10,7 @@ independent seed sequences.
 
 File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
 
-    name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating)
+    name, description, date (YYYY-MM-DD), seed, velocity_truth (mean|vibrating|vibrating_band)
     plan: a file in data/ (or a path)
     schedule: speed_mps, stop_s, rate_hz, toolface_rate_deg_s, initial_s
     sensors: preset, terms (list, default all), g_compensation (the gyros' g-sensitivity compensated with the
@@ -30,14 +30,18 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         or none; default stand), hwd_calibrate_stations (the stops' readings less the cross-axial biases the turns
         of the stand before measured; default false)
         station_coordinates (truth|survey: the true path at the measured depth, the thesis' assumption and
-        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`)
+        the default, or the chain of the tool's own station surveys, :mod:`mwd.survey_mode`),
+        heading_error (sensors|white: the headings from the measured sensors, the default, or the true heading
+        plus white noise of the variance the filter gives each heading, :func:`mwd.aiding.white_headings`)
     initial: position_error_m [E, N, U], velocity_error_mps, alignment_s
     filter: from_sensors (true: noise densities and initial bias sigmas from the sensor preset,
         mwd.filters.config_from_sensors; default false, Table 5-1's filter), q_vel, q_att, q_bg, q_ba, q_pos, alpha
         (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
         reported position covariance, mwd.filters.consider_md_error), md_error_state (true: the MD error a
         16th filter state, mwd.updates.md_state_table; needs consider_md_error off), rotation_noise (gyro-bias
-        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false)
+        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false),
+        q_att_rest (the attitude noise density at rest, rad/sqrt(s), at most q_att, which then holds while
+        drilling only; default none: q_att throughout)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -89,12 +93,14 @@ _SECTIONS = {
                "heading_per_stop", "heading_sigma_from_sensors", "cupt_while_drilling", "outages_s",
                "lateral_velocity_sigma_mps", "position_floor_m",
                "heading_while_drilling", "hwd_window_s", "hwd_correlation", "hwd_calibrate_stations",
-               "station_coordinates"),
+               "station_coordinates", "heading_error"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
-               "q_ba", "q_pos", "alpha"),
+               "q_ba", "q_pos", "alpha", "q_att_rest"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
+#: what the velocity errors are taken against (:attr:`Scenario.velocity_truth`)
+VELOCITY_TRUTHS = ("mean", "vibrating", "vibrating_band")
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -126,7 +132,10 @@ class Scenario:
     source: str = ""
     #: what the velocity errors are taken against: ``"mean"``, the reference (the mean path, as the thesis),
     #: or ``"vibrating"``, the reference plus the vibration the tool makes
-    #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows
+    #: (:attr:`mwd.sensors.Measured.vibration_velocity`), the motion the strapdown solution follows, or
+    #: ``"vibrating_band"``, the same vibration velocity kept to the vibration band (filtered forward and back by
+    #: the band's filter): the slowly varying remainder its integral keeps where the level changes is left to the
+    #: errors (:func:`mwd.sensors.vibration_velocity` with ``sos``)
     velocity_truth: str = "mean"
     #: what the filter does about shocks (:mod:`mwd.shocks`; off unless the file asks)
     shock_detection: shocks.ShockDetection = field(default_factory=shocks.ShockDetection)
@@ -139,6 +148,9 @@ class Scenario:
     #: the shared survey errors of ``aiding.station_coordinates: survey`` (:mod:`mwd.survey_mode`; None: the
     #: defaults of :class:`mwd.survey_mode.SurveyConfig`)
     survey: survey_mode.SurveyConfig | None = None
+    #: the attitude process noise density at rest (rad/sqrt(s), at most ``filter.q_att``, which then holds while
+    #: drilling only: :func:`mode_attitude_noise`); None: ``filter.q_att`` throughout
+    q_att_rest: float | None = None
 
 
 def _given(**kw):
@@ -305,7 +317,8 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
             heading_while_drilling=an["heading_while_drilling"].boolean(None),
             hwd_correlation=an["hwd_correlation"].choice(heading.CORRELATIONS, None),
             hwd_calibrate_stations=an["hwd_calibrate_stations"].boolean(None),
-            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None)),
+            station_coordinates=an["station_coordinates"].choice(survey_mode.STATION_COORDINATES, None),
+            heading_error=an["heading_error"].choice(aiding.HEADING_ERRORS, None)),
         outages=_outages(an, t_end))
     hw = an["hwd_window_s"]
     if not hw.missing or acfg.heading_while_drilling:
@@ -328,7 +341,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise")
+    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_att_rest")
     with fn.reported():
         fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                        **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
@@ -344,7 +357,7 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     with dn.reported():
         magnetics.parse_date(date)
     seed = root["seed"].integer(DEFAULTS["seed"], minimum=0)
-    truth = root["velocity_truth"].choice(("mean", "vibrating"), "mean")
+    truth = root["velocity_truth"].choice(VELOCITY_TRUTHS, "mean")
     sd = sec["shock_detection"]
     with sd.reported():
         detection = shocks.ShockDetection(**_given(
@@ -357,9 +370,13 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
         mcfg = interference.magnetics_from_node(root["magnetics"], magnetics.field_at(plan.surface, date),
                                                 profile.stations.t_start_s.to_numpy())
     scfg = None if root["survey"].missing else survey_mode.survey_from_node(root["survey"])
+    q_rest = fn["q_att_rest"].number(None, positive=True)
+    if q_rest is not None and q_rest > fcfg.q_att:
+        fn["q_att_rest"].fail(f"{q_rest:g} rad/sqrt(s) is more than q_att {fcfg.q_att:g}: the drilling noise is "
+                              "q_att, the rest noise at most that")
     return Scenario(root["name"].text(str(source)), plan, sched, model, terms, env, acfg, fcfg, pos_err, vel_err,
                     alignment_s, date, seed, root["description"].text(""), str(source), truth, detection, mcfg, gcomp,
-                    fn["rotation_noise"].boolean(False), scfg)
+                    fn["rotation_noise"].boolean(False), scfg, q_rest)
 
 
 def load_scenario(path) -> Scenario:
@@ -464,6 +481,13 @@ def lean_error_free(scn: Scenario, keep=()) -> ErrorFree:
 
 def vibration_truth(scn: Scenario, measured):
     """The vibration velocity the errors are taken against (None: the mean path), by ``scn.velocity_truth``."""
+    if scn.velocity_truth == "vibrating_band" and measured.vibration_velocity is not None:
+        from scipy import signal  # noqa: PLC0415
+
+        lo, hi = scn.environment.vibration_band
+        nyq = 0.5 / measured.imu.dt
+        sos = signal.butter(4, [lo / nyq, hi / nyq], btype="bandpass", output="sos")
+        return signal.sosfiltfilt(sos, measured.vibration_velocity, axis=0)
     return measured.vibration_velocity if scn.velocity_truth == "vibrating" else None
 
 
@@ -549,6 +573,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stat
                                         scn.environment.vibration_band)} if acfg.heading_while_drilling else {}))
     if survey:  # the station coordinates from the tool's own surveys, filled in by the filter loop
         meas = survey_mode.apply(meas, ref, sdraw, well_m, acfg)
+    if acfg.heading_error == "white":  # the headings as the filter models them, from a stream of their own
+        meas = aiding.white_headings(meas, ref, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(3,))))
     timings["aiding and alignment"] = time.perf_counter() - t0
     return shared, measured, meas, field_
 
@@ -583,7 +609,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     if stations_only:  # the station-only MWD survey of these draws (mwd.survey_mode.mwd_from_run): no filter
         return Result(scn, filter_name, seed, ref, measured, meas, None, None, None, timings, reference_field=field_)
     t0 = time.perf_counter()
-    filt = _FILTER_CLASSES[filter_name](x0, scn.filter, **(filter_options or {}))
+    fcfg = scn.filter if scn.q_att_rest is None else replace(scn.filter, q_att=scn.q_att_rest)
+    filt = _FILTER_CLASSES[filter_name](x0, fcfg, **(filter_options or {}))
     filt.t = ref.t[k0]
     filter_imu, recovery, spans = measured.imu, {}, None
     det = scn.shock_detection
@@ -594,6 +621,10 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         extra = heading.rotation_inflation(meas.mode[meas.k > k0], scn.schedule.toolface_rate, scn.model,
                                            (env.vibration_drilling, env.vibration_stationary)
                                            if "vibration" in scn.terms else (0.0, 0.0))
+        recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
+    if scn.q_att_rest is not None:
+        extra = mode_attitude_noise(meas.mode[meas.k > k0], scn.filter.q_att, scn.q_att_rest,
+                                    1.0 / scn.aiding.update_rate)
         recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
     consider = scn.filter.consider_md_error
     est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress,
@@ -628,6 +659,20 @@ def epoch_errors(ref, est, vibration_velocity=None):
     k = k[k < len(ref)]
     vib = None if vibration_velocity is None else vibration_velocity[k]
     return metrics.navigation_errors(ref.at(k), est, vibration_velocity=vib)
+
+
+def mode_attitude_noise(mode, q_att, q_att_rest, dt):
+    """Attitude variances (rad^2) added at each drilling epoch to a filter run with the rest noise ``q_att_rest``.
+
+    The filter's own attitude noise density is ``q_att_rest`` (rad/sqrt(s)); at each drilling epoch
+    (``mode`` (m,), ``mwd.kinematics.DRILLING``) ``(q_att^2 - q_att_rest^2) dt`` is added to each attitude
+    variance, so the density while drilling is ``q_att``. Returns an (m, 15) array, zero but for columns 6-8.
+    """
+    if q_att_rest > q_att:
+        raise ValueError(f"q_att_rest: {q_att_rest!r} must not be more than q_att {q_att!r}")
+    out = np.zeros((len(mode), filters.N_STATES))
+    out[np.asarray(mode) == kinematics.DRILLING, filters.ATT] = (q_att ** 2 - q_att_rest ** 2) * dt
+    return out
 
 
 def shock_recovery(scn: Scenario, measured, meas, k0):
