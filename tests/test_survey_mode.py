@@ -212,3 +212,35 @@ def test_cli_montecarlo_mwd_stations(tmp_path):
     assert "stations" in r.stdout and "lateral" in r.stdout
     draws, rows = montecarlo.read_results(tmp_path / "mc")
     assert len(draws) == 1 and (rows.method == "stations").all()
+
+
+def test_compiled_ekf_is_the_python_ekf_in_survey_mode(short_scenario):
+    # the station chain is fed back into the run at every stop: the compiled loop (cut into chunks at
+    # those epochs) and filters.EKF's own predict/update loop (which fills the chain epoch by epoch)
+    # must take the same coordinates and reach the same estimates and smoothed surveys
+    scn = replace(short_scenario, aiding=replace(short_scenario.aiding, station_coordinates="survey"),
+                  survey=survey_mode.SurveyConfig())
+    shared = scenarios.error_free(scn)
+    a = scenarios.run(scn, "ekf", seed=2, shared=shared, full_cov=True, smooth=True)
+    b = scenarios.run(scn, "ekf", seed=2, shared=shared, full_cov=True, smooth=True,
+                      filter_options={"compiled": False})
+    assert a.estimates.updates == b.estimates.updates
+    ca, cb = a.measurements.survey, b.measurements.survey
+    assert np.isfinite(ca.inc[:-1]).all() and ca.inc.size > 5
+    # not bit for bit (the two loops round differently): the station surveys agree to 2e-11 rad and
+    # 1.4e-9 m on this run; the filter's states to the tolerances of
+    # test_filters.test_compiled_ekf_is_the_python_ekf (rounding over thousands of epochs)
+    np.testing.assert_allclose(ca.inc, cb.inc, rtol=0, atol=1e-9, equal_nan=True)  # rad
+    np.testing.assert_allclose(ca.azi, cb.azi, rtol=0, atol=1e-9, equal_nan=True)  # rad
+    np.testing.assert_allclose(ca.pos, cb.pos, rtol=0, atol=1e-7, equal_nan=True)  # m
+    np.testing.assert_allclose(a.estimates.pos[:, :2], b.estimates.pos[:, :2], rtol=0, atol=1e-11)  # rad
+    np.testing.assert_allclose(a.estimates.pos[:, 2], b.estimates.pos[:, 2], rtol=0, atol=1e-5)  # m
+    np.testing.assert_allclose(a.estimates.q, b.estimates.q, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(a.estimates.sigma, b.estimates.sigma, rtol=1e-5)
+    ra, rb = survey_mode.survey_result(a), survey_mode.survey_result(b)
+    for m in survey_mode.METHODS:
+        pa, pb = ra.solutions[m][2], rb.solutions[m][2]
+        np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-7)  # m
+        np.testing.assert_allclose(ra.solutions[m][3], rb.solutions[m][3], rtol=1e-6, atol=1e-10)  # m^2
+    # the smoother moves the INS survey (the check compares something that differs from the forward one)
+    assert np.abs(ra.solutions["smoothed"][2] - ra.solutions["forward"][2]).max() > 1e-4
