@@ -794,6 +794,39 @@ def summary_table(draws) -> pd.DataFrame:
     return pd.DataFrame.from_dict(rows, orient="index")
 
 
+def sigma_ratio(a, b, level=0.95, n_boot=2000, seed=0):
+    """The ratio of the 1-sigma spreads ``std(a) / std(b)`` of paired draws (d,) and its bootstrap interval.
+
+    The draws are resampled in pairs (draw ``i`` of ``a`` with draw ``i`` of ``b``: the same seed), so the
+    interval keeps what the two methods share. Returns ``(ratio, lo, hi)``.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape or a.ndim != 1 or a.size < 3:
+        raise ValueError(f"sigma_ratio: a {a.shape} and b {b.shape} must be paired draws (d,), d >= 3")
+    rng = np.random.default_rng(seed)
+    i = rng.integers(0, a.size, size=(int(n_boot), a.size))
+    r = np.std(a[i], axis=1, ddof=1) / np.std(b[i], axis=1, ddof=1)
+    q = (1 - level) / 2
+    return float(np.std(a, ddof=1) / np.std(b, ddof=1)), float(np.quantile(r, q)), float(np.quantile(r, 1 - q))
+
+
+def axis_errors(draws, method, axis, frame="stations"):
+    """TD errors (d,) of one method along ``axis`` (``"lateral"``, ``"highside"``, ``"along"`` or ``"tvd"``, m):
+    the borehole axes at the mean direction at TD of method ``frame``, so that two methods' errors of the same
+    draws are taken along the same axes."""
+    from .attitude import borehole_frame_nev
+
+    e = draws[[f"{method}_err_{c}" for c in "nev"]].to_numpy(float)
+    if axis == "tvd":
+        return e[:, 2]
+    inc = float(np.mean(draws[f"{frame}_inc_td"]))
+    azi = float(np.angle(np.mean(np.exp(1j * draws[f"{frame}_azi_td"]))))
+    t, h, r = borehole_frame_nev(inc, azi)
+    if axis not in ("lateral", "highside", "along"):
+        raise ValueError(f"axis: {axis!r} is not one of lateral, highside, along, tvd")
+    return e @ {"lateral": r, "highside": h, "along": t}[axis]
+
+
 def survey_draw(scn, seed, shared=None, filter_name="ekf", smooth=True):
     """One draw of all three surveys of a survey-mode scenario: one INS run with the smoother
     (:func:`mwd.scenarios.run`), its station-only MWD survey on the same draws (:func:`mwd_from_run`).
@@ -817,10 +850,12 @@ def survey_draw(scn, seed, shared=None, filter_name="ekf", smooth=True):
 #: scenario's), full run: station rows and the smoother kept); the budget runs (forward only) switch one shared
 #: group off at a time, and all of them
 RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
+               "case3_survey": ("case3_survey", "ekf", 100, None, True),
+               "j_well_survey": ("j_well_survey", "ekf", 100, None, True),
                **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 10,
                                                              tuple(x for x in SHARED_GROUPS if x != g), False)
                   for g in SHARED_GROUPS},
-               "case1_survey_sensors": ("case1_survey", "ekf", 10, (), False)}
+               "case1_survey_sensors": ("case1_survey", "ekf", 100, (), False)}
 
 
 def job_scenario(name):
@@ -919,36 +954,135 @@ def station_sigma_table(stations, method, inc, azi):
 def budget_table(full, off, sensors=None, method="forward"):
     """The lateral and TVD 1-sigma at TD (m) with every shared group, with each switched off, and with none.
 
-    ``full``: the TD rows of the full run; ``off``: ``group -> TD rows`` of the runs with that group off (the
-    same seeds, paired draw by draw); ``sensors``: TD rows with no shared group. Columns: ``lateral``, ``tvd``
-    (the draws' spread of that run) and ``lateral_share``, ``tvd_share``, the spread of the paired
-    difference ``full - off`` (m): what the group adds, draw by draw.
+    ``full``: the TD rows of the full run; ``off``: ``group -> TD rows`` of the runs with that group off (seeds
+    of the full run, paired draw by draw); ``sensors``: TD rows with no shared group. Each row uses the seeds
+    its run shares with the full one (``draws``). Columns: ``lateral``, ``tvd`` (the draws' spread of that
+    run), ``lateral_share``, ``tvd_share``, the spread of the paired difference ``full - off`` (m): what the
+    group adds, draw by draw, and ``draws``.
     """
     from .attitude import borehole_frame_nev
 
-    def sig(rows, seeds):
+    def err(rows, seeds):
         r = rows.set_index("seed").loc[seeds]
-        e = r[[f"{method}_err_{c}" for c in "nev"]].to_numpy(float)
-        return e
+        return r[[f"{method}_err_{c}" for c in "nev"]].to_numpy(float)
 
-    seeds = sorted(set(full.seed))
-    for rows in list(off.values()) + ([sensors] if sensors is not None else []):
-        seeds = sorted(set(seeds) & set(rows.seed))
-    ef = sig(full, seeds)
-    r0 = full.set_index("seed").loc[seeds]
+    seeds_full = sorted(set(full.seed))
+    r0 = full.set_index("seed").loc[seeds_full]
     inc = float(np.mean(r0[f"{method}_inc_td"]))
     azi = float(np.angle(np.mean(np.exp(1j * r0[f"{method}_azi_td"]))))
     _, _, r = borehole_frame_nev(inc, azi)
+    ef = err(full, seeds_full)
     out = {"all shared terms": {"lateral": float(np.std(ef @ r, ddof=1)), "tvd": float(np.std(ef[:, 2], ddof=1)),
-                                "lateral_share": np.nan, "tvd_share": np.nan}}
-    for g, rows in off.items():
-        eo = sig(rows, seeds)
-        d = ef - eo
-        out[f"without {g}"] = {"lateral": float(np.std(eo @ r, ddof=1)), "tvd": float(np.std(eo[:, 2], ddof=1)),
-                               "lateral_share": float(np.std(d @ r, ddof=1)),
-                               "tvd_share": float(np.std(d[:, 2], ddof=1))}
+                                "lateral_share": np.nan, "tvd_share": np.nan, "draws": len(seeds_full)}}
+    runs = [(f"without {g}", rows, True) for g, rows in off.items()]
     if sensors is not None:
-        es = sig(sensors, seeds)
-        out["sensors only"] = {"lateral": float(np.std(es @ r, ddof=1)), "tvd": float(np.std(es[:, 2], ddof=1)),
-                               "lateral_share": np.nan, "tvd_share": np.nan}
+        runs.append(("sensors only", sensors, False))
+    for label, rows, paired in runs:
+        seeds = sorted(set(seeds_full) & set(rows.seed))
+        eo, ef = err(rows, seeds), err(full, seeds)
+        d = ef - eo
+        out[label] = {"lateral": float(np.std(eo @ r, ddof=1)), "tvd": float(np.std(eo[:, 2], ddof=1)),
+                      "lateral_share": float(np.std(d @ r, ddof=1)) if paired else np.nan,
+                      "tvd_share": float(np.std(d[:, 2], ddof=1)) if paired else np.nan, "draws": len(seeds)}
     return pd.DataFrame.from_dict(out, orient="index")
+
+
+# --------------------------------------------------------------------------
+# the smoother on the outage cases (truth mode)
+# --------------------------------------------------------------------------
+
+#: the parts of a run that :func:`rms_parts` splits the mean-square position error into
+RUN_PARTS = ("outages", "drilling", "stopped")
+#: error columns of :func:`mwd.metrics.navigation_errors` and their names (North, East, height)
+_POS = {"lat_m": "north", "lon_m": "east", "height_m": "height"}
+
+
+def rms_parts(res):
+    """What makes a run's position RMS, forward and smoothed: one row of a run made with ``smooth=True``.
+
+    The mean square of each position error (North, East, height, and the 3-D norm ``pos``) over the run,
+    split into the epochs inside the aiding's outages (``outages``), the other drilling epochs
+    (``drilling``) and the stops (``stopped``): ``<solution>_<axis>_ms_<part>`` (m^2, each the part's
+    sum of squares over all epochs of the run, so the parts add up to the run's mean square), with the
+    run's RMS ``<solution>_<axis>`` (m) and ``ratio_<axis>`` (smoothed / forward); ``floor_<axis>`` the
+    RMS the depth error alone makes along the path (:func:`mwd.smoother.depth_error_floor`), and
+    ``share_<part>``, the part's share of the run's epochs.
+    """
+    from .smoother import depth_error_floor
+
+    if res.smoothed_errors is None:
+        raise ValueError(f"rms_parts: the run of {res.scenario.name} seed {res.seed} was made without smooth=True")
+    meas = res.measurements
+    e = res.errors
+    t = e.t_s.to_numpy()
+    j = np.clip(np.searchsorted(meas.t, t - 1e-9), 0, meas.t.size - 1)
+    drilling = np.asarray(meas.mode)[j] == DRILLING
+    out = np.zeros(t.size, bool)
+    for a, b in res.scenario.aiding.outages:
+        out |= (t >= a) & (t < b)
+    masks = {"outages": out, "drilling": drilling & ~out, "stopped": ~drilling & ~out}
+    row = {"case": res.scenario.name, "seed": int(res.seed), "epochs": int(t.size)}
+    for p, m in masks.items():
+        row[f"share_{p}"] = float(np.mean(m))
+    floor = depth_error_floor(res)
+    for sol, err in (("forward", e), ("smoothed", res.smoothed_errors)):
+        x = err[list(_POS)].to_numpy(float)
+        sq = {**{n: x[:, i] ** 2 for i, n in enumerate(_POS.values())}, "pos": np.sum(x**2, axis=1)}
+        for ax, v in sq.items():
+            row[f"{sol}_{ax}"] = float(np.sqrt(np.mean(v)))
+            for p, m in masks.items():
+                row[f"{sol}_{ax}_ms_{p}"] = float(np.sum(v[m]) / t.size)
+    for ax in list(_POS.values()) + ["pos"]:
+        row[f"ratio_{ax}"] = row[f"smoothed_{ax}"] / row[f"forward_{ax}"]
+    for c, n in _POS.items():
+        row[f"floor_{n}"] = float(floor[c])
+    row["floor_pos"] = float(np.sqrt(np.sum(floor.to_numpy() ** 2)))
+    return row
+
+
+#: the outage cases of the smoother's halving (truth mode) and their draws
+SMOOTHER_CASES = ("case2", "case4")
+SMOOTHER_SEEDS = tuple(range(1, 21))
+#: the cache of :func:`write_smoother_results` (under ``data/results``)
+SMOOTHER_FILE = "survey_smoother_outages.csv"
+
+
+def write_smoother_results(cases=SMOOTHER_CASES, seeds=SMOOTHER_SEEDS, filter_name="ekf", folder=None,
+                           progress=None):
+    """Run each outage case with the smoother for every seed and write :func:`rms_parts` of each run to
+    :data:`SMOOTHER_FILE`, opened by provenance lines (``# key: value``: tool, package version, filter, seeds)."""
+    from pathlib import Path
+
+    from . import __version__
+    from .paths import DATA_DIR
+    from .scenarios import error_free, load_scenario, run
+
+    rows = []
+    for name in cases:
+        scn = load_scenario(name)
+        shared = error_free(scn)
+        for seed in seeds:
+            r = run(scn, filter_name, seed=seed, shared=shared, smooth=True)
+            rows.append({"scenario": name, **rms_parts(r)})
+            del r
+            if progress is not None:
+                progress(name, seed)
+    path = Path(folder) if folder is not None else DATA_DIR / "results"
+    path = path / SMOOTHER_FILE
+    head = (f"# made by: tools/results_survey.py --smoother\n# package version: {__version__}\n"
+            f"# filter: {filter_name}\n# seeds: {min(seeds)}-{max(seeds)}\n")
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(head + pd.DataFrame(rows).to_csv(index=False))
+    tmp.rename(path)
+    return path
+
+
+def read_smoother_results(folder=None):
+    """The table of :func:`write_smoother_results` and its provenance fields (a dict)."""
+    from pathlib import Path
+
+    from .files import comment_fields
+    from .paths import DATA_DIR
+
+    path = (Path(folder) if folder is not None else DATA_DIR / "results") / SMOOTHER_FILE
+    return pd.read_csv(path, comment="#"), comment_fields(path, "tools/results_survey.py --smoother writes it")
