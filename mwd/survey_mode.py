@@ -855,7 +855,22 @@ RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
                **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 10,
                                                              tuple(x for x in SHARED_GROUPS if x != g), False)
                   for g in SHARED_GROUPS},
-               "case1_survey_sensors": ("case1_survey", "ekf", 100, (), False)}
+               "case1_survey_sensors": ("case1_survey", "ekf", 100, (), False),
+               "j_well_survey_isothermal": ("j_well_survey", "mwd-stations", 20, None, True)}
+#: the configurations of :data:`RESULT_JOBS` run with the sensors at their calibration temperature all along
+#: (:func:`isothermal`)
+ISOTHERMAL_JOBS = ("j_well_survey_isothermal",)
+
+
+def isothermal(scn):
+    """A scenario with the sensors at their calibration temperature all along: the surface temperature set to
+    the calibration temperature, no geothermal gradient and no drilling heating (every temperature-dependent
+    sensor error of :mod:`mwd.sensors` off, the rest of the draws the same)."""
+    from dataclasses import replace
+
+    env = scn.environment
+    return replace(scn, environment=replace(env, surface_temperature=env.calibration_temperature, gradient=0.0,
+                                            drilling_heating=0.0))
 
 
 def job_scenario(name):
@@ -868,7 +883,7 @@ def job_scenario(name):
     scn = load_scenario(scen)
     if terms is not None:
         scn = replace(scn, survey=replace(scn.survey or SurveyConfig(), terms=tuple(terms)))
-    return scn
+    return isothermal(scn) if name in ISOTHERMAL_JOBS else scn
 
 
 def results_files(name, folder=None):

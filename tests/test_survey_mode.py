@@ -244,3 +244,21 @@ def test_compiled_ekf_is_the_python_ekf_in_survey_mode(short_scenario):
         np.testing.assert_allclose(ra.solutions[m][3], rb.solutions[m][3], rtol=1e-6, atol=1e-10)  # m^2
     # the smoother moves the INS survey (the check compares something that differs from the forward one)
     assert np.abs(ra.solutions["smoothed"][2] - ra.solutions["forward"][2]).max() > 1e-4
+
+
+@pytest.mark.parametrize("name", ["case3_survey", "j_well_survey"])
+def test_cached_survey_runs_are_of_their_scenarios(name):
+    td, st, stamp = survey_mode.read_results(name)
+    scn = scenarios.load_scenario(name)
+    assert stamp["scenario_hash"] == montecarlo.scenario_hash(scn) and stamp["runs"] == len(td)
+    assert list(td.seed) == list(range(1, len(td) + 1))
+    assert set(st.method) == set(survey_mode.METHODS) and st.seed.nunique() == len(td)
+
+
+def test_case3_cache_reruns_one_draw_bit_for_bit():
+    scn = scenarios.load_scenario("case3_survey")
+    td, st, _ = survey_mode.read_results("case3_survey")
+    row, _ = survey_mode.survey_draw(scn, 2, scenarios.error_free(scn))
+    first = td[td.seed == 2].iloc[0]
+    for c, v in row.items():
+        assert first[c] == v, c
