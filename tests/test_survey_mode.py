@@ -246,13 +246,24 @@ def test_compiled_ekf_is_the_python_ekf_in_survey_mode(short_scenario):
     assert np.abs(ra.solutions["smoothed"][2] - ra.solutions["forward"][2]).max() > 1e-4
 
 
-@pytest.mark.parametrize("name", ["case3_survey", "j_well_survey"])
+@pytest.mark.parametrize("name", ["case3_survey", "j_well_survey", "j_well_survey_isothermal"])
 def test_cached_survey_runs_are_of_their_scenarios(name):
     td, st, stamp = survey_mode.read_results(name)
-    scn = scenarios.load_scenario(name)
+    scn = survey_mode.job_scenario(name)
     assert stamp["scenario_hash"] == montecarlo.scenario_hash(scn) and stamp["runs"] == len(td)
     assert list(td.seed) == list(range(1, len(td) + 1))
-    assert set(st.method) == set(survey_mode.METHODS) and st.seed.nunique() == len(td)
+    methods = {"stations"} if survey_mode.RESULT_JOBS[name][1] == "mwd-stations" else set(survey_mode.METHODS)
+    assert set(st.method) == methods and st.seed.nunique() == len(td)
+
+
+def test_isothermal_keeps_every_draw_but_the_temperature():
+    scn = scenarios.load_scenario("j_well_survey")
+    iso = survey_mode.job_scenario("j_well_survey_isothermal")
+    env, e0 = iso.environment, scn.environment
+    assert env.surface_temperature == env.calibration_temperature == e0.calibration_temperature
+    assert env.gradient == 0.0 and env.drilling_heating == 0.0
+    assert montecarlo.scenario_hash(replace(iso, environment=e0)) == montecarlo.scenario_hash(scn)
+    assert montecarlo.scenario_hash(iso) != montecarlo.scenario_hash(scn)
 
 
 def test_case3_cache_reruns_one_draw_bit_for_bit():
