@@ -181,7 +181,11 @@ def true_biases(scn, shared, seed, measured, k):
     Recomputed from the draw's sensor seed with :data:`SYSTEMATIC_TERMS` only
     (the terms draw from their own streams, so the draws are the run's),
     plus the gyros' vibration bias ``c_V V`` of the run; ``k`` indexes the
-    IMU increments. Returns two arrays (len(k), 3).
+    IMU increments. With the scenario's g-sensitivity compensation
+    (:func:`mwd.heading.compensate_g_sensitivity`) the gyro truth is that of
+    the compensated increments, ``d theta - c_hat d v`` of these terms: what
+    the compensation leaves of the g-sensitivity, less what it makes of the
+    accelerometers' errors. Returns two arrays (len(k), 3).
     """
     s_sensors = np.random.SeedSequence(int(seed)).spawn(2)[0]
     terms = tuple(t for t in scn.terms if t in SYSTEMATIC_TERMS)
@@ -189,6 +193,10 @@ def true_biases(scn, shared, seed, measured, k):
     sysm = sensors.corrupt(ideal, shared.ref, scn.model, scn.environment, seed=s_sensors, terms=terms)
     dt = ideal.dt
     bg = (sysm.imu.dtheta[k] - ideal.dtheta[k]) / dt
+    if scn.g_compensation is not None:
+        from .heading import compensation_coefficient
+
+        bg = bg - compensation_coefficient(scn.model, scn.g_compensation) * sysm.imu.dv[k] / dt
     ba = (sysm.imu.dv[k] - ideal.dv[k]) / dt
     signs = measured.constants.get("gyro_vibration_signs")
     if signs is not None:

@@ -62,6 +62,22 @@ def test_the_bias_truth_is_the_drawn_turn_on_bias(short_scenario, shared):
     np.testing.assert_allclose(ba, np.broadcast_to(res.measured.constants["accel_bias"], (3, 3)), rtol=1e-9)
 
 
+def test_the_bias_truth_of_compensated_gyros_is_the_residual_g_sensitivity(short_scenario, shared):
+    # g-sensitivity the only term, compensated with 30 % of the coefficient left: the gyro truth is what the
+    # measured (compensated) increments carry, 0.3 c_G f per axis (eq. 4.8 less the compensation), not c_G f
+    from mwd import heading
+
+    scn = replace(short_scenario, terms=("g_sensitivity",), g_compensation=heading.GCompensation(residual=0.3))
+    res = scenarios.run(scn, "ekf", seed=9, shared=shared)
+    k = np.array([100, 5000, 20000])
+    bg, ba = montecarlo.true_biases(scn, shared, 9, res.measured, k)
+    dt = shared.ideal.dt
+    np.testing.assert_allclose(bg, (res.measured.imu.dtheta[k] - shared.ideal.dtheta[k]) / dt, rtol=1e-9, atol=1e-15)
+    f = shared.ideal.dv[k] / dt
+    np.testing.assert_allclose(bg, 0.3 * scn.model.gyro.g_sensitivity * f, rtol=1e-6, atol=1e-15)
+    assert np.abs(bg).max() > 1e-7 and not ba.any()
+
+
 def test_results_do_not_depend_on_the_number_of_workers(short_scenario):
     seeds = [11, 12, 13]
     one = montecarlo.run_draws(short_scenario, "ekf", seeds, workers=1)
