@@ -33,7 +33,7 @@ from .updates import compiled_model, stack_epoch
 def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, tab_r, tab_aux, rows, angles,
             qdiag, jac_deltas, jac_step, r0, Cen, mid, out_q, out_v, out_pos, out_bg, out_ba, out_sigma, counts,
             out_nis, out_cov, pred_q, pred_v, pred_pos, pred_bg, pred_ba, pred_P, pred_phi, infl, gate, gate_infl,
-            max_consecutive, in_a_row, out_rej, md, md_g, md_par, out_md):
+            max_consecutive, in_a_row, out_rej, aug_x, aug_g, aug_tau, aug_sigma, aug_reset, out_aug):
     """Run the EKF over epochs ``ep_k`` from state (q, v, pos, bg, ba) (1, .) and covariance P, in place.
 
     ``avail``, ``tab_z``, ``tab_r``, ``tab_aux``, ``rows``, ``angles``: the
@@ -55,18 +55,23 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     positive definite: stage 0 the innovation covariance of the epoch's
     update, 1 the covariance after it.
 
-    The MD error state (:class:`mwd.filters.EKF.augment_md`): with ``md_g`` (n, K, MAX_ROWS) the
-    sensitivities of :func:`mwd.updates.md_state_table` (or (0, K, MAX_ROWS) for none), ``P`` is
-    (16, 16), ``md`` (1,) the state's estimate (m, updated in place), ``md_par`` its correlation
-    time (s) and standard deviation (m), and ``out_md`` (n, 2) receives its estimate and
-    standard deviation after each epoch; ``out_cov`` and ``pred_*`` are then 16 x 16.
+    The ``A`` augmented states (:class:`mwd.filters.Augmentation`; ``A`` = 0: none): ``P`` is
+    (15 + A, 15 + A), ``aug_x`` (A,) their estimates (updated in place), ``aug_g`` (n, K, MAX_ROWS, A)
+    the sensitivities of :func:`mwd.filters.augmented_table` (or (0, K, MAX_ROWS, 0)), ``aug_tau``
+    and ``aug_sigma`` (A,) their correlation times (s, ``inf``: a random constant) and standard
+    deviations, ``aug_reset`` (n, A) the epochs at which each starts anew (or (0, 0)), and
+    ``out_aug`` (n, 2A) receives their estimates and standard deviations after each epoch;
+    ``out_cov`` and ``pred_*`` are then (15 + A) square.
     """
     n_ep = ep_k.shape[0]
     NX = 15
     N = P.shape[0]
-    aug = md_g.shape[0] > 0
+    NA = aug_x.shape[0]
+    aug = NA > 0
+    resets = aug_reset.shape[0] > 0
     I15 = np.eye(N)
-    Phi_md = np.eye(N)
+    Phi_aug = np.eye(N)
+    fac = np.ones(NA)
     pdth = np.zeros((1, 3))
     pdv = np.zeros((1, 3))
     C = np.empty((3, 3))
@@ -82,10 +87,9 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     Rd = np.empty(n_z)
     ang = np.zeros(n_z, np.bool_)
     Z = np.empty((2 * NX + 1, n_z))
-    g = np.zeros(n_z)
+    g = np.zeros((n_z, NA))
     L = np.empty((n_z, n_z))
     LP = np.empty((N, N))
-    a_md = 1.0
     k_prev = k_start
     pending = False
     for j in range(n_ep):
@@ -103,13 +107,16 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
         Phi = error_transition(q_start, q[0], mid, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
         if aug:
-            a_md = math.exp(-T / md_par[0])
-            Phi_md[:NX, :NX] = Phi
-            Phi_md[NX, NX] = a_md
-            Phi = Phi_md
-            md[0] *= a_md
+            Phi_aug[:NX, :NX] = Phi
+            for s in range(NA):
+                f = 0.0 if (resets and aug_reset[j, s]) else math.exp(-T / aug_tau[s])
+                fac[s] = f
+                Phi_aug[NX + s, NX + s] = f
+                aug_x[s] *= f
+            Phi = Phi_aug
             P[:, :] = Phi @ P @ Phi.T
-            P[NX, NX] += md_par[1] ** 2 * (1.0 - a_md * a_md)
+            for s in range(NA):
+                P[NX + s, NX + s] += aug_sigma[s] ** 2 * (1.0 - fac[s] * fac[s])
         else:
             P[:, :] = Phi @ P @ Phi.T
         for a in range(NX):
@@ -144,19 +151,22 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                     if ang[a]:
                         d = _wrap(d)
                     H[a, b] = d / (2.0 * jac_step[b])
-            if aug:  # the MD error's column: the kinds' sensitivities
+            if aug:  # the augmented states' columns: the kinds' sensitivities
                 r = 0
                 for u in range(nu_):
                     for a in range(nrow[u]):
-                        g[r + a] = md_g[j, kinds[u], a]
+                        for s in range(NA):
+                            g[r + a, s] = aug_g[j, kinds[u], a, s]
                     r += nrow[u]
                 for a in range(m):
-                    H[a, NX] = g[a]
+                    for s in range(NA):
+                        H[a, NX + s] = g[a, s]
             nu = np.empty(m)
             for a in range(m):
                 nu[a] = z[a] - Z[0, a]
                 if aug:
-                    nu[a] -= g[a] * md[0]
+                    for s in range(NA):
+                        nu[a] -= g[a, s] * aug_x[s]
                 if ang[a]:
                     nu[a] = _wrap(nu[a])
             PHt = P @ H.T
@@ -210,7 +220,8 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
                 q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
                 if aug:
-                    md[0] += dx[0, NX]
+                    for s in range(NA):
+                        aug_x[s] += dx[0, NX + s]
                 IKH = I15 - K @ H
                 KR = K.copy()
                 for b in range(m):
@@ -228,8 +239,9 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         for a in range(NX):
             out_sigma[j, a] = math.sqrt(P[a, a])
         if aug:
-            out_md[j, 0] = md[0]
-            out_md[j, 1] = math.sqrt(P[NX, NX])
+            for s in range(NA):
+                out_aug[j, s] = aug_x[s]
+                out_aug[j, NA + s] = math.sqrt(P[NX + s, NX + s])
         if out_cov.shape[0] > 0:
             out_cov[j] = P
     return -1, 0

@@ -225,6 +225,18 @@ class Measurements:
     #: the chain of the tool's own station surveys the filter loops fill in (:class:`mwd.survey_mode.SurveyChain`;
     #: None: the station coordinates above are final)
     survey: object = field(repr=False, default=None)
+    #: (m, 3) specific force (m/s^2) and (m, 3) magnetometer readings (nT) averaged over each epoch: the readings
+    #: of the epoch headings (at the stops less the cross-axial biases with ``hwd_calibrate_stations``)
+    epoch_f_b: np.ndarray = field(repr=False, default=None)
+    epoch_B_b: np.ndarray = field(repr=False, default=None)
+    #: (s, 3) the readings of each station's heading window (NaN where it has none)
+    station_f_b: np.ndarray = field(repr=False, default=None)
+    station_B_b: np.ndarray = field(repr=False, default=None)
+    #: the declination (rad) that turned the magnetic headings to true
+    declination: float = None
+    #: times (s) at which a new bottom-hole assembly goes in (:mod:`mwd.interference`; the interference states of
+    #: the filters start anew there)
+    bha_starts: tuple = ()
 
 
 def md_errors(n, dt, cfg: AidingConfig, rng):
@@ -310,6 +322,8 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         return wrap_2pi(np.where(bearing, azi_m + tf, azi_m) + declination), bearing
 
     heading = np.empty(len(st))
+    st_f = np.full((len(st), 3), np.nan)
+    st_B = np.full((len(st), 3), np.nan)
     h_sigma = np.full(len(st), cfg.heading_sigma)
     is_bearing = np.zeros(len(st), dtype=bool)
     h_epoch = np.full(len(st), -1)
@@ -327,6 +341,7 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
         bb = B_b[i0:i1].mean(axis=0)
         h, b = _heading(fb, bb)
         heading[j], is_bearing[j] = float(h), bool(b)
+        st_f[j], st_B[j] = fb, bb
         if model is not None and cfg.heading_sigma_from_sensors:
             dT = 0.0 if temperature is None else float(temperature[i0:i1].mean() - calibration_temperature)
             h_sigma[j] = heading_sigma_from_sensors(fb, bb, model, dT, 0.0, cfg.vertical_inclination)[0]
@@ -342,7 +357,9 @@ def make_measurements(ref: Reference, f_b, B_b, survey_m, cfg: AidingConfig, dec
     settled = (mode != DRILLING) & (station_id >= 0) & (t - 1.0 / cfg.update_rate >= t_stop + cfg.heading_delay)
     e_head = np.where(settled, e_head, np.nan)
     out = Measurements(t, k, md, speed, mode, cfg.in_outage(t), station_id, s_md, s_pos, s_sigma, s_inc, s_azi,
-                       heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, h_sigma, cfg)
+                       heading, is_bearing, h_epoch, st_epoch, e_head, settled & e_bear, h_sigma, cfg,
+                       epoch_f_b=fb_e.copy(), epoch_B_b=bb_e.copy(), station_f_b=st_f, station_B_b=st_B,
+                       declination=declination)
     if cfg.heading_while_drilling:
         if dtheta is None:
             raise ValueError("heading_while_drilling: the measured gyro increments (dtheta) are needed")
@@ -375,6 +392,8 @@ def _calibrate_stations(out, th, ref, f_b, B_b, dtheta_y, fb_e, bb_e, settled, h
             h, bear = heading_of(fb_e[sel] - b_f, bb_e[sel] - b_B)
             out.epoch_heading[sel] = h
             out.epoch_heading_is_bearing[sel] = bear
+            out.epoch_f_b[sel] = fb_e[sel] - b_f
+            out.epoch_B_b[sel] = bb_e[sel] - b_B
         t0 = t_start[j] + cfg.heading_delay
         t1 = min(t0 + cfg.heading_average, st.t_end_s.iloc[j] - 1.0)
         i0, i1 = np.searchsorted(ref.t, [t0, t1])
@@ -384,6 +403,7 @@ def _calibrate_stations(out, th, ref, f_b, B_b, dtheta_y, fb_e, bb_e, settled, h
         bb = B_b[i0:i1].mean(axis=0) - b_B
         h, bear = heading_of(fb, bb)
         out.heading[j], out.heading_is_bearing[j] = float(h), bool(bear)
+        out.station_f_b[j], out.station_B_b[j] = fb, bb
         if model is not None and cfg.heading_sigma_from_sensors:
             dt_j = 0.0 if dT is None else float(dT[max(i0 - 1, 0):i1 - 1].mean())
             sig_s, _ = hwd.turn_heading_sigma(fb[None], bb[None], model, dt_j, cross="each")

@@ -29,12 +29,26 @@ blocks evaluated at the attitude half-way through the cycle, and the
 measurement matrices by central differences of the same measurement
 functions at the estimate; errors are fed back after each update.
 
-MD error state. With ``FilterConfig.md_error_state`` both filters (and the
-compiled EKF loop) carry the rig's MD error as a 16th, additive, error state:
-a first-order Gauss-Markov error of the aiding's ``md_sigma`` and
-``md_corr_time`` that the station, CUPT and velocity models see through their
-sensitivities (:func:`mwd.updates.md_state_table`); :attr:`Estimates.md` and
-:attr:`Estimates.md_sigma` report it, ``sigma`` keeps the 15 navigation states.
+Augmented states. Both filters (and the compiled EKF loop) can carry ``A``
+further additive error states after the 15 (:class:`Augmentation`), each a
+first-order Gauss-Markov error of its own standard deviation and correlation
+time (an infinite one: a random constant) that the update kinds see
+linearly, ``z = h(x) + G a``, through a sensitivity table ``G`` (n, K,
+MAX_ROWS, A) per epoch and kind; a state can be reset at given epochs (its
+transition factor 0 there: a new, independent value). Two users:
+
+* ``FilterConfig.md_error_state``: the rig's MD error, a Gauss-Markov error
+  of the aiding's ``md_sigma`` and ``md_corr_time`` in the station, CUPT and
+  velocity models (:func:`mwd.updates.md_state_table`); :attr:`Estimates.md`
+  and :attr:`Estimates.md_sigma` report it;
+* ``FilterConfig.interference_state``: the magnetometers' additive error in
+  body axes (the drill string's interference and the magnetometer biases,
+  nT), a random constant per bottom-hole assembly, in the heading updates
+  through the heading's gradient with respect to the readings
+  (:func:`mwd.interference.interference_state_table`).
+
+Both can be on together (the MD error first); :attr:`Estimates.aug` holds
+every augmented state, ``sigma`` keeps the 15 navigation states.
 
 A covariance that stops being positive definite raises
 :class:`FilterDivergence` naming the time and the update; nothing is
@@ -54,13 +68,19 @@ from .aiding import Measurements
 from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
-from .updates import KIND_NAMES, md_state_table, origin_frame, tabulate, updates_at
+from .updates import KIND_NAMES, MAX_ROWS, N_KINDS, md_state_table, origin_frame, tabulate, updates_at
 
 #: names of the 15 error states, in order
 STATE_NAMES = ("pos_e", "pos_n", "pos_u", "vel_e", "vel_n", "vel_u", "att_e", "att_n", "att_u",
                "bg_x", "bg_y", "bg_z", "ba_x", "ba_y", "ba_z")
 N_STATES = 15
 POS, VEL, ATT, BG, BA = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
+#: the name of the MD error state
+MD_STATE = "md"
+#: the names of the interference states, body x, y (the tool axis), z
+INTERFERENCE_STATES = ("interference_x", "interference_y", "interference_z")
+#: ``FilterConfig.interference_state``: the body axes each choice carries
+INTERFERENCE_AXES = {"off": (), "axial": (1,), "body": (0, 1, 2)}
 
 
 class FilterDivergence(RuntimeError):
@@ -155,10 +175,22 @@ class FilterConfig:
     #: carry the rig's MD error as a 16th state (:func:`mwd.updates.md_state_table`): a Gauss-Markov error
     #: of the aiding's ``md_sigma`` and ``md_corr_time`` in the station, CUPT and velocity models
     md_error_state: bool = False
+    #: carry the magnetometers' additive error in body axes as random-constant states, one value per bottom-hole
+    #: assembly, in the heading updates (:func:`mwd.interference.interference_state_table`): ``"off"``,
+    #: ``"axial"`` (along the tool axis: the axial interference and the axial bias) or ``"body"`` (all three)
+    interference_state: str = "off"
+    #: prior standard deviation of each interference state (nT)
+    interference_sigma: float = 500.0
 
     def __post_init__(self):
         if not isinstance(self.md_error_state, bool):
             raise ValueError(f"md_error_state: {self.md_error_state!r} must be true or false")
+        if self.interference_state not in INTERFERENCE_AXES:
+            raise ValueError(f"interference_state: {self.interference_state!r} must be one of "
+                             f"{', '.join(map(repr, INTERFERENCE_AXES))}")
+        s = self.interference_sigma
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not (math.isfinite(s) and s > 0):
+            raise ValueError(f"interference_sigma: {s!r} nT must be a positive number")
         if self.md_error_state and self.consider_md_error != "off":
             raise ValueError(f"md_error_state: with consider_md_error {self.consider_md_error!r} the MD error "
                              "would count twice; set consider_md_error off")
@@ -214,6 +246,20 @@ class Estimates:
     md: np.ndarray | None = None
     #: (n,) its standard deviation (m)
     md_sigma: np.ndarray | None = None
+    #: the names of the augmented states (:class:`Augmentation`), in the order of ``aug`` and the covariance
+    aug_names: tuple = ()
+    #: (n, A) the augmented states' estimates after each epoch (m for the MD error, nT for the interference)
+    aug: np.ndarray | None = None
+    #: (n, A) their standard deviations
+    aug_sigma: np.ndarray | None = None
+
+    def augmented(self, name):
+        """The estimate (n,) and standard deviation (n,) of the augmented state ``name``; ValueError if the
+        filter did not carry it."""
+        if name not in self.aug_names:
+            raise ValueError(f"augmented state: {name!r} is not among this run's ({', '.join(self.aug_names) or 'none'})")
+        i = self.aug_names.index(name)
+        return self.aug[:, i], self.aug_sigma[:, i]
 
 
 def _chol(P, t, what):
@@ -243,13 +289,138 @@ def merwe_weights(n, alpha, beta, kappa):
     return Wm, Wc
 
 
-class UKF:
+class Augmentation:
+    """The additive states a filter carries after its 15 (the MD error, the interference): ``A`` of them.
+
+    Attributes
+    ----------
+    names : tuple of str
+        One name per state, in the order of the covariance (rows 15 ...).
+    x : (A,) array
+        The estimates (units of each state: m, nT).
+    sigma : (A,) array
+        Standard deviations: the prior, and the steady state of a Gauss-Markov state.
+    tau : (A,) array
+        Correlation times (s); ``inf`` for a random constant.
+
+    Over a filter cycle of ``T`` s each state is multiplied by its factor
+    ``a = exp(-T / tau)`` (1 for a random constant; 0 at a reset: a new value,
+    independent of the old) and driven by the noise ``sigma^2 (1 - a^2)``
+    (Brown and Hwang 2012, §2.9); the navigation states do not see them in
+    the dynamics. An update of rows ``G`` (nz, A) sees them as ``G a``.
+    """
+
+    def __init__(self):
+        self.names = ()
+        self.x = np.zeros(0)
+        self.sigma = np.zeros(0)
+        self.tau = np.zeros(0)
+
+    def __len__(self):
+        return len(self.names)
+
+    def index(self, name):
+        """Position of ``name`` among the states (None if it is not one)."""
+        return self.names.index(name) if name in self.names else None
+
+    def factors(self, T, reset=None):
+        """The transition factors (A,) over a cycle of ``T`` s (``reset`` (A,) bool: 0 where set)."""
+        a = np.array([math.exp(-T / t) for t in self.tau])
+        if reset is not None:
+            a[np.asarray(reset, bool)] = 0.0
+        return a
+
+    def transition(self, Phi, a):
+        """The transition ``Phi`` (15, 15) with the factors ``a`` (A,) on the diagonal: (15 + A, 15 + A)."""
+        n = N_STATES + len(a)
+        out = np.zeros((n, n))
+        out[:N_STATES, :N_STATES] = Phi
+        out[range(N_STATES, n), range(N_STATES, n)] = a
+        return out
+
+    def noise(self, Q, a):
+        """The process noise ``Q`` (15, 15) with the states' over the cycle, ``sigma^2 (1 - a^2)``."""
+        n = N_STATES + len(a)
+        out = np.zeros((n, n))
+        out[:N_STATES, :N_STATES] = Q
+        for k in range(len(a)):
+            out[N_STATES + k, N_STATES + k] = self.sigma[k] ** 2 * (1.0 - a[k] * a[k])
+        return out
+
+
+def _augment(filt, names, sigma, tau):
+    """Append the states ``names`` to ``filt`` (zero, standard deviations ``sigma``, correlation times ``tau``)."""
+    names = tuple(names)
+    sigma = np.asarray(sigma, dtype=float).reshape(-1)
+    tau = np.asarray(tau, dtype=float).reshape(-1)
+    if not (len(names) == sigma.size == tau.size) or not len(names):
+        raise ValueError(f"{filt.name}: augmented states {names!r} need one sigma and one correlation time each")
+    for name in names:
+        if name in filt.aug.names:
+            what = "the MD error state" if name == MD_STATE else f"the state {name!r}"
+            raise ValueError(f"{filt.name}: {what} is already there")
+    if not (np.all(sigma > 0) and np.all(tau > 0)) or np.isnan(tau).any():
+        raise ValueError(f"{filt.name}: augmented states {names!r}: sigma {sigma.tolist()} and correlation time "
+                         f"{tau.tolist()} s must be positive")
+    n0 = filt.P.shape[0]
+    P = np.zeros((n0 + len(names), n0 + len(names)))
+    P[:n0, :n0] = filt.P
+    P[range(n0, P.shape[0]), range(n0, P.shape[0])] = sigma ** 2
+    a = filt.aug
+    filt.P = P
+    a.names, a.x = a.names + names, np.r_[a.x, np.zeros(len(names))]
+    a.sigma, a.tau = np.r_[a.sigma, sigma], np.r_[a.tau, tau]
+
+
+def _check_md(sigma, tau):
+    if not (sigma > 0 and tau > 0):
+        raise ValueError(f"md_error_state: the MD error's sigma {sigma!r} m and correlation time {tau!r} s "
+                         "must be positive")
+
+
+def _aug_rows(rows):
+    """Stacked sensitivity rows (nz, A) from one array per update ((nz_u, A), or (nz_u,) for one state)."""
+    return np.concatenate([np.asarray(r, dtype=float).reshape(len(r), -1) for r in rows])
+
+
+class _Augmented:
+    """What :class:`UKF` and :class:`EKF` share about their augmented states."""
+
+    def augment(self, names, sigma, tau):
+        """Add the additive states ``names`` (zero), of standard deviations ``sigma`` and correlation times
+        ``tau`` (s, ``inf``: a random constant), after those already there (:class:`Augmentation`)."""
+        _augment(self, names, sigma, tau)
+
+    def augment_md(self, sigma, tau):
+        """Add the MD error state (m): zero, of standard deviation ``sigma`` (m), correlation time ``tau`` (s).
+
+        Its transition over a cycle of ``T`` s is ``exp(-T / tau)``, its driving noise
+        ``sigma^2 (1 - exp(-2 T / tau))``, and it enters the MD-based updates by their
+        sensitivities ``g`` (:func:`mwd.updates.md_state_table`) as a column of ``H``."""
+        _check_md(sigma, tau)
+        self.augment((MD_STATE,), [sigma], [tau])
+
+    @property
+    def md(self):
+        """The MD error state's estimate (m), None without it."""
+        i = self.aug.index(MD_STATE)
+        return None if i is None else float(self.aug.x[i])
+
+    @md.setter
+    def md(self, value):
+        i = self.aug.index(MD_STATE)
+        if i is None:
+            raise ValueError(f"{self.name}: no MD error state to set (augment_md first)")
+        self.aug.x[i] = value
+
+
+class UKF(_Augmented):
     """The thesis' 15-state UKF with the mechanization as its process model.
 
-    With :meth:`augment_md` (run by :func:`run_filter` for ``FilterConfig.md_error_state``) a 16th
-    state, the MD error, rides along: each sigma point carries its own, decayed by the
-    Gauss-Markov factor in the prediction and added through the models' sensitivity ``g``
-    (:func:`mwd.updates.md_state_table`) in the updates.
+    With augmented states (:meth:`augment`, :meth:`augment_md`; run by :func:`run_filter` for
+    ``FilterConfig.md_error_state`` and ``interference_state``) each sigma point carries its own
+    value of each, multiplied by the state's transition factor in the prediction and added
+    through the models' sensitivities ``G`` in the updates.
     """
 
     name = "ukf"
@@ -264,64 +435,64 @@ class UKF:
         self.t = 0.0
         self.last = "initialisation"
         self.innovation = None
-        self.md = None
+        self.aug = Augmentation()
 
-    def augment_md(self, sigma, tau):
-        """Add the MD error state (m): zero, of standard deviation ``sigma`` (m), correlation time ``tau`` (s)."""
-        _augment_md(self, sigma, tau)
-        self.Wm, self.Wc = merwe_weights(N_STATES + 1, self.cfg.alpha, self.cfg.beta, self.cfg.kappa)
+    def augment(self, names, sigma, tau):
+        super().augment(names, sigma, tau)
+        self.Wm, self.Wc = merwe_weights(N_STATES + len(self.aug), self.cfg.alpha, self.cfg.beta, self.cfg.kappa)
 
     def _sigma(self):
         d = sigma_deviations(self.P, self.cfg.alpha, self.cfg.kappa, self.t, self.last)
         return d, boxplus(self.x, d)
 
-    def _mean_cov(self, X, md=None):
+    def _mean_cov(self, X, aug=None):
         d0 = boxminus(X, X.take(0))
-        if md is not None:
-            d0 = np.column_stack([d0, md - md[0]])
+        if aug is not None:
+            d0 = np.column_stack([d0, aug - aug[0]])
         mean_d = self.Wm @ d0
         xbar = boxplus(X.take(0), mean_d[None, :])
         r = boxminus(X, xbar)
-        if md is not None:
-            self.md = md[0] + mean_d[N_STATES]
-            r = np.column_stack([r, md - self.md])
+        if aug is not None:
+            self.aug.x = aug[0] + mean_d[N_STATES:]
+            r = np.column_stack([r, aug - self.aug.x])
         return xbar, r, (r * self.Wc[:, None]).T @ r
 
-    def predict(self, dtheta, dv, dt, pdth, pdv, t):
+    def predict(self, dtheta, dv, dt, pdth, pdv, t, reset=None):
+        """Propagate over the increments; ``reset`` (A,) bool: the augmented states that start anew here."""
         d, X = self._sigma()
         m = len(X)
         pth = np.tile(pdth, (m, 1))
         pv = np.tile(pdv, (m, 1))
         propagate_batch(X.q, X.v, X.pos, pth, pv, dtheta, dv, dt, X.bg, X.ba)
         T = dt * dtheta.shape[0]
-        if self.md is None:
+        if not len(self.aug):
             self.x, r, P = self._mean_cov(X)
         else:
-            a = math.exp(-T / self.md_tau)
-            self.x, r, P = self._mean_cov(X, a * (self.md + d[:, N_STATES]))
+            a = self.aug.factors(T, reset)
+            self.x, r, P = self._mean_cov(X, a * (self.aug.x + d[:, N_STATES:]))
         if self.keep_link:
             self.link = cross_covariance(d, r, self.Wc)
-        if self.md is None:
+        if not len(self.aug):
             self.P = P + self.cfg.Q(T)
         else:
-            self.P = P + _md_noise(self.cfg.Q(T), self.md_sigma, a)
+            self.P = P + self.aug.noise(self.cfg.Q(T), a)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
         self.last = "prediction"
 
-    def _images(self, h, d, X, g):
+    def _images(self, h, d, X, G):
         Z = h(X)
-        if self.md is not None:
-            Z = Z + (self.md + d[:, N_STATES])[:, None] * g[None, :]
+        if len(self.aug):
+            Z = Z + (self.aug.x + d[:, N_STATES:]) @ G.T
         return Z
 
-    def prior_nis(self, ups, md_rows=None):
+    def prior_nis(self, ups, aug_rows=None):
         """The NIS each update of ``ups`` would have on its own, before any of them is applied
-        (``md_rows``: each update's sensitivity to the MD error state, when it is one)."""
+        (``aug_rows``: each update's sensitivities (rows, A) to the augmented states, when there are any)."""
         d, X = self._sigma()
         out = []
         for i, u in enumerate(ups):
-            Z = self._images(u.h, d, X, None if md_rows is None else md_rows[i])
+            Z = self._images(u.h, d, X, None if aug_rows is None else _aug_rows([aug_rows[i]]))
             zbar = self.Wm @ Z
             if u.angles.any():
                 zbar[u.angles] = Z[0, u.angles] + self.Wm @ wrap_pi(Z[:, u.angles] - Z[0, u.angles])
@@ -332,49 +503,21 @@ class UKF:
             out.append(float(nu @ np.linalg.solve((dz * self.Wc[:, None]).T @ dz + u.R, nu)))
         return out
 
-    def update(self, ups, t, md_rows=None):
-        """Apply the updates ``ups`` stacked (``md_rows``: their sensitivities to the MD error state)."""
+    def update(self, ups, t, aug_rows=None):
+        """Apply the updates ``ups`` stacked (``aug_rows``: their sensitivities to the augmented states)."""
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
         self.last = name
         d, X = self._sigma()
-        g = None if md_rows is None else np.concatenate(md_rows)
-        dx, self.P, nu, Pzz = unscented_update(self.P, d, self._images(h, d, X, g), self.Wm, self.Wc, z, R, ang,
+        G = None if aug_rows is None else _aug_rows(aug_rows)
+        dx, self.P, nu, Pzz = unscented_update(self.P, d, self._images(h, d, X, G), self.Wm, self.Wc, z, R, ang,
                                                t, name, innovation=True)
         self.innovation = (nu, Pzz)
         self.x = boxplus(self.x, dx[None, :])
-        if self.md is not None:
-            self.md += dx[N_STATES]
+        if len(self.aug):
+            self.aug.x = self.aug.x + dx[N_STATES:]
         # positive definiteness is checked by the Cholesky of the next sigma-point draw, which names this update
-
-
-def _augment_md(filt, sigma, tau):
-    if not (sigma > 0 and tau > 0):
-        raise ValueError(f"md_error_state: the MD error's sigma {sigma!r} m and correlation time {tau!r} s "
-                         "must be positive")
-    if filt.md is not None:
-        raise ValueError(f"{filt.name}: the MD error state is already there")
-    P = np.zeros((N_STATES + 1, N_STATES + 1))
-    P[:N_STATES, :N_STATES] = filt.P
-    P[N_STATES, N_STATES] = sigma ** 2
-    filt.P, filt.md, filt.md_sigma, filt.md_tau = P, 0.0, float(sigma), float(tau)
-
-
-def _md_transition(Phi, a):
-    """The transition ``Phi`` (15, 15) with the MD error's Gauss-Markov factor ``a``: (16, 16)."""
-    out = np.zeros((N_STATES + 1, N_STATES + 1))
-    out[:N_STATES, :N_STATES] = Phi
-    out[N_STATES, N_STATES] = a
-    return out
-
-
-def _md_noise(Q, sigma, a):
-    """The process noise ``Q`` (15, 15) with the MD error's over one cycle, ``sigma^2 (1 - a^2)``: (16, 16)."""
-    out = np.zeros((N_STATES + 1, N_STATES + 1))
-    out[:N_STATES, :N_STATES] = Q
-    out[N_STATES, N_STATES] = sigma ** 2 * (1.0 - a * a)
-    return out
 
 
 def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update", innovation=False):
@@ -411,8 +554,9 @@ def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update", i
     return K @ nu, 0.5 * (Pn + Pn.T)
 
 
-class EKF:
-    """15-state error-state EKF with the same measurements and mechanization."""
+class EKF(_Augmented):
+    """15-state error-state EKF with the same measurements and mechanization (and the augmented states of
+    :class:`Augmentation` as further columns of ``H`` and diagonal entries of the transition)."""
 
     name = "ekf"
     #: keep the transition matrix of each prediction in ``link`` (for the smoother)
@@ -434,15 +578,7 @@ class EKF:
         self.coupling = coupling
         self.t = 0.0
         self.innovation = None
-        self.md = None
-
-    def augment_md(self, sigma, tau):
-        """Add the MD error state (m): zero, of standard deviation ``sigma`` (m), correlation time ``tau`` (s).
-
-        The error state becomes 16 long: its transition over a cycle of ``T`` s is ``exp(-T / tau)``,
-        its driving noise ``sigma^2 (1 - exp(-2 T / tau))``, and it enters the MD-based updates by
-        their sensitivities ``g`` (:func:`mwd.updates.md_state_table`) as the 16th column of ``H``."""
-        _augment_md(self, sigma, tau)
+        self.aug = Augmentation()
 
     def F(self, C):
         """The error dynamics at the current position and velocity, body-to-nav DCM ``C`` for the bias terms."""
@@ -463,7 +599,8 @@ class EKF:
         F[VEL, BA] = -C
         return F
 
-    def predict(self, dtheta, dv, dt, pdth, pdv, t):
+    def predict(self, dtheta, dv, dt, pdth, pdv, t, reset=None):
+        """Propagate over the increments; ``reset`` (A,) bool: the augmented states that start anew here."""
         T = dt * dtheta.shape[0]
         x = self.x
         q_start = x.q[0].copy()
@@ -477,43 +614,43 @@ class EKF:
         F = self.F(C)
         F[VEL, ATT] = -_skew(C @ (dv.sum(axis=0) / T - x.ba[0]))
         Phi = np.eye(N_STATES) + F * T + 0.5 * (F @ F) * T * T
-        if self.md is None:
+        if not len(self.aug):
             Q = self.cfg.Q(T)
         else:
-            a = math.exp(-T / self.md_tau)
-            Phi = _md_transition(Phi, a)
-            Q = _md_noise(self.cfg.Q(T), self.md_sigma, a)
-            self.md *= a
+            a = self.aug.factors(T, reset)
+            Phi = self.aug.transition(Phi, a)
+            Q = self.aug.noise(self.cfg.Q(T), a)
+            self.aug.x = self.aug.x * a
         if self.keep_link:
             self.link = Phi
         self.P = Phi @ self.P @ Phi.T + Q
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
 
-    def _linearize(self, h, ang, g):
+    def _linearize(self, h, ang, G):
         z0, H = measurement_jacobian(self.x, h, ang)
-        if self.md is not None:
-            z0 = z0 + g * self.md
-            H = np.column_stack([H, g])
+        if len(self.aug):
+            z0 = z0 + G @ self.aug.x
+            H = np.column_stack([H, G])
         return z0, H
 
-    def prior_nis(self, ups, md_rows=None):
+    def prior_nis(self, ups, aug_rows=None):
         """The NIS each update of ``ups`` would have on its own, before any of them is applied
-        (``md_rows``: each update's sensitivity to the MD error state, when it is one)."""
+        (``aug_rows``: each update's sensitivities (rows, A) to the augmented states, when there are any)."""
         out = []
         for i, u in enumerate(ups):
-            z0, H = self._linearize(u.h, u.angles, None if md_rows is None else md_rows[i])
+            z0, H = self._linearize(u.h, u.angles, None if aug_rows is None else _aug_rows([aug_rows[i]]))
             nu = u.z - z0
             nu[u.angles] = wrap_pi(nu[u.angles])
             out.append(float(nu @ np.linalg.solve(H @ self.P @ H.T + u.R, nu)))
         return out
 
-    def update(self, ups, t, md_rows=None):
-        """Apply the updates ``ups`` stacked (``md_rows``: their sensitivities to the MD error state)."""
+    def update(self, ups, t, aug_rows=None):
+        """Apply the updates ``ups`` stacked (``aug_rows``: their sensitivities to the augmented states)."""
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
-        z0, H = self._linearize(h, ang, None if md_rows is None else np.concatenate(md_rows))
+        z0, H = self._linearize(h, ang, None if aug_rows is None else _aug_rows(aug_rows))
         nu = z - z0
         nu[ang] = wrap_pi(nu[ang])
         S = H @ self.P @ H.T + R
@@ -522,8 +659,8 @@ class EKF:
         K = np.linalg.solve(Ls.T, np.linalg.solve(Ls, H @ self.P)).T
         dx = K @ nu
         self.x = boxplus(self.x, dx[None, :])
-        if self.md is not None:
-            self.md += dx[N_STATES]
+        if len(self.aug):
+            self.aug.x = self.aug.x + dx[N_STATES:]
         I_KH = np.eye(self.P.shape[0]) - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T  # Joseph form
         self.P = 0.5 * (self.P + self.P.T)
@@ -583,7 +720,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     next.
     """
     full_cov = full_cov or smooth
-    md_on = _md_setup(filt, meas)
+    _aug_setup(filt, meas)
     if isinstance(filt, EKF) and filt.compiled:
         return _run_ekf_compiled(filt, imu, meas, origin, k_start, progress, full_cov, smooth, inflate, gate,
                                  gate_inflate, max_consecutive)
@@ -599,9 +736,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     pending = False
     in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     table = tabulate(meas, epochs, meas.config)
-    if md_on:
-        table, md_g = md_state_table(table, meas, epochs, meas.config)
-        out_md = np.empty((n, 2))
+    n_aug = len(filt.aug)
+    if n_aug:
+        table, aug_g, aug_reset = augmented_table(filt.aug.names, table, meas, epochs)
+        out_aug = np.empty((n, 2 * n_aug))
     ns = filt.P.shape[0]
     out_q = np.empty((n, 4))
     out_v = np.empty((n, 3))
@@ -623,7 +761,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         k = meas.k[j]
         # increments k_prev .. k-1 take the state from sample k_prev to sample k
         pd = (imu.dtheta[k_prev - 1], imu.dv[k_prev - 1]) if k_prev > 0 else (np.zeros(3), np.zeros(3))
-        filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j])
+        if n_aug:
+            filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j], aug_reset[i])
+        else:
+            filt.predict(imu.dtheta[k_prev:k], imu.dv[k_prev:k], imu.dt, pd[0], pd[1], meas.t[j])
         if inflate is not None and inflate[i].any():
             filt.P = filt.P + np.diag(inflate[i])
         if pending:
@@ -634,13 +775,13 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             mom.q_pred[i], mom.v_pred[i], mom.pos_pred[i], mom.bg_pred[i], mom.ba_pred[i] = \
                 x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
             mom.P_pred[i], mom.link[i] = filt.P, filt.link
-            if md_on:
-                mom.md_pred[i] = filt.md
+            if n_aug:
+                mom.aug_pred[i] = filt.aug.x
         ups = updates_at(table, i, filt.x, origin)
-        md_rows = (lambda us: [md_g[i, KIND_NAMES.index(u.name), :u.z.size] for u in us]) if md_on else None
+        aug_rows = (lambda us: [aug_g[i, KIND_NAMES.index(u.name), :u.z.size] for u in us]) if n_aug else None
         if gate is not None and ups:
             kept = []
-            for u, v in zip(ups, filt.prior_nis(ups, md_rows(ups)) if md_on else filt.prior_nis(ups)):
+            for u, v in zip(ups, filt.prior_nis(ups, aug_rows(ups)) if n_aug else filt.prior_nis(ups)):
                 c = KIND_NAMES.index(u.name)
                 if v > gate[c] and in_a_row[c] < max_consecutive:
                     out_rej[i, c] = True
@@ -653,9 +794,10 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             ups = kept
         for u in ups:
             counts[u.name] = counts.get(u.name, 0) + 1
-        if md_on:
-            filt.update(ups, meas.t[j], md_rows(ups))
-            out_md[i] = filt.md, math.sqrt(filt.P[N_STATES, N_STATES])
+        if n_aug:
+            filt.update(ups, meas.t[j], aug_rows(ups))
+            out_aug[i, :n_aug] = filt.aug.x
+            out_aug[i, n_aug:] = np.sqrt(np.diag(filt.P)[N_STATES:])
         else:
             filt.update(ups, meas.t[j])
         if ups:
@@ -670,22 +812,72 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         if progress is not None:
             progress(i + 1, n)
     return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov,
-                     rejected=out_rej, moments=mom, **(_md_out(out_md) if md_on else {}))
+                     rejected=out_rej, moments=mom, **(_aug_out(filt.aug.names, out_aug) if n_aug else {}))
 
 
-def _md_setup(filt, meas):
-    """Add the MD error state to ``filt`` when its configuration asks for it; whether it is on."""
-    if not getattr(filt.cfg, "md_error_state", False):
-        return False
-    if not hasattr(filt, "augment_md"):
-        raise ValueError(f"md_error_state: the {filt.name} filter has no MD error state (ukf and ekf have)")
-    if filt.md is None:
+def _aug_setup(filt, meas):
+    """Add the augmented states ``filt``'s configuration asks for (the MD error, then the interference)."""
+    cfg = filt.cfg
+    md = bool(getattr(cfg, "md_error_state", False))
+    axes = INTERFERENCE_AXES[getattr(cfg, "interference_state", "off")]
+    if not (md or axes):
+        return
+    if not hasattr(filt, "aug"):
+        key = "md_error_state" if md else "interference_state"
+        what = "an MD error state" if md else "interference states"
+        raise ValueError(f"{key}: the {filt.name} filter has no {'MD error state' if md else what} "
+                         "(ukf and ekf have)")
+    if md and filt.aug.index(MD_STATE) is None:
         filt.augment_md(meas.config.md_sigma, meas.config.md_corr_time)
-    return True
+    names = tuple(INTERFERENCE_STATES[a] for a in axes)
+    if axes and filt.aug.index(names[0]) is None:
+        filt.augment(names, [cfg.interference_sigma] * len(names), [math.inf] * len(names))
 
 
-def _md_out(out_md):
-    return {"md": out_md[:, 0].copy(), "md_sigma": out_md[:, 1].copy()}
+def augmented_table(names, table, meas, epochs):
+    """The updates of ``table`` for a filter with the augmented states ``names``, and their sensitivities.
+
+    Each state's provider: the MD error, :func:`mwd.updates.md_state_table`
+    (which also takes the MD part out of the station and CUPT noise); the
+    interference states, :func:`mwd.interference.interference_state_table`
+    (heading rows, reset at each new bottom-hole assembly).
+
+    Returns
+    -------
+    EpochTable
+        The table the filter uses.
+    (n, K, MAX_ROWS, A) array
+        ``G``: the derivative of each kind's model by each state.
+    (n, A) bool array
+        The epochs at which each state starts anew (its transition factor 0).
+    """
+    from .interference import interference_state_table
+
+    n, A = len(epochs), len(names)
+    G = np.zeros((n, N_KINDS, MAX_ROWS, A))
+    reset = np.zeros((n, A), bool)
+    if MD_STATE in names:
+        table, g = md_state_table(table, meas, epochs, meas.config)
+        G[..., names.index(MD_STATE)] = g
+    itf = [k for k, name in enumerate(names) if name in INTERFERENCE_STATES]
+    if itf:
+        g, r = interference_state_table(table, meas, epochs, meas.config)
+        for k in itf:
+            G[..., k] = g[..., INTERFERENCE_STATES.index(names[k])]
+            reset[:, k] = r
+    unknown = [name for name in names if name != MD_STATE and name not in INTERFERENCE_STATES]
+    if unknown:
+        raise ValueError(f"augmented states: no sensitivity table for {unknown[0]!r}")
+    return table, G, reset
+
+
+def _aug_out(names, out_aug):
+    A = len(names)
+    out = {"aug_names": tuple(names), "aug": out_aug[:, :A].copy(), "aug_sigma": out_aug[:, A:].copy()}
+    if MD_STATE in names:
+        i = names.index(MD_STATE)
+        out["md"], out["md_sigma"] = out_aug[:, i].copy(), out_aug[:, A + i].copy()
+    return out
 
 
 def _check_recovery(inflate, gate, n, gate_inflate=None):
@@ -713,14 +905,15 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     out_rej = np.zeros((n, len(KIND_NAMES)), np.bool_)
     in_a_row = np.zeros(len(KIND_NAMES), np.int64)
     tab = tabulate(meas, epochs, meas.config)
-    md_on = filt.md is not None
-    md_g = np.zeros((0, len(KIND_NAMES), 3))
-    if md_on:
-        tab, md_g = md_state_table(tab, meas, epochs, meas.config)
-    md = np.array([filt.md if md_on else 0.0])
-    md_start = md[0]
-    md_par = np.array([filt.md_tau, filt.md_sigma]) if md_on else np.zeros(2)
-    out_md = np.empty((n, 2))
+    aug = filt.aug
+    n_aug = len(aug)
+    aug_g = np.zeros((0, N_KINDS, MAX_ROWS, 0))
+    aug_reset = np.zeros((0, 0), np.bool_)
+    if n_aug:
+        tab, aug_g, aug_reset = augmented_table(aug.names, tab, meas, epochs)
+    aug.x = np.ascontiguousarray(aug.x, dtype=float)
+    aug_start = aug.x.copy()
+    out_aug = np.empty((n, 2 * n_aug))
     ns = filt.P.shape[0]
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
     r0, Cen = origin_frame(origin)
@@ -745,9 +938,8 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
             out_cov[sl] if full_cov else out_cov, *(o[sl] for o in pred),
             infl[sl] if inflate is not None else infl, thresholds, g_infl, int(max_consecutive), in_a_row,
-            out_rej[sl], md, md_g[sl] if md_on else md_g, md_par, out_md[sl])
-        if md_on:
-            filt.md = float(md[0])
+            out_rej[sl], aug.x, aug_g[sl] if n_aug else aug_g, aug.tau, aug.sigma,
+            aug_reset[sl] if n_aug else aug_reset, out_aug[sl])
         if j_bad >= 0:
             j = epochs[a + j_bad]
             raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
@@ -757,12 +949,13 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
         if progress is not None:
             progress(b, n)
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
-    if smooth and md_on:  # the predicted MD error: the filtered one of the epoch before, decayed over the cycle
-        filt_md = np.r_[md_start, out_md[:-1, 0]]
-        mom.md_pred[:] = filt_md * np.exp(-imu.dt * np.diff(np.r_[k_start, ep_k]) / filt.md_tau)
+    if smooth and n_aug:  # the predicted augmented states: the filtered ones of the epoch before, times the factors
+        filt_aug = np.vstack([aug_start[None, :], out_aug[:-1, :n_aug]])
+        fac = np.exp(-imu.dt * np.diff(np.r_[k_start, ep_k])[:, None] / aug.tau[None, :])
+        mom.aug_pred[:] = np.where(aug_reset, 0.0, filt_aug * fac)
     return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None,
                      rejected=out_rej if gate is not None else None, moments=mom if smooth else None,
-                     **(_md_out(out_md) if md_on else {}))
+                     **(_aug_out(aug.names, out_aug) if n_aug else {}))
 
 
 # --------------------------------------------------------------------------

@@ -858,25 +858,57 @@ def magnetics_from_node(node, true_field: MagneticField, station_times):
                            None if drift is None else drift * DEG / HOUR)
 
 
-def run_summary(res, average_s=20.0, delay_s=5.0):
-    """The corrections applied to the stations of a scenario run: azimuth RMS (deg) per method.
+#: the method of :func:`station_errors` for the filter's own interference states
+INS_FILTER = "ins_filter"
+
+
+def filter_interference(est, t_end, starts=()):
+    """The filter's interference estimate (nT, body x, y, z) of each bottom-hole assembly: its states at the BHA's
+    last epoch (before the next BHA's start, of ``starts`` (s), or ``t_end``), axes the filter does not carry 0.
+
+    ``est``: :class:`mwd.filters.Estimates` with interference states (``FilterConfig.interference_state``).
+    Returns ``(n_bha, 3)``; like :func:`ins_estimate`, the value each BHA's stations are corrected with is the
+    one all of its stations informed.
+    """
+    from .filters import INTERFERENCE_STATES
+
+    bounds = list(starts) + [t_end]
+    out = np.zeros((len(bounds), 3))
+    t0 = -np.inf
+    for g, t1 in enumerate(bounds):
+        i = np.searchsorted(est.t, t1, side="left") - 1  # the last epoch before the next BHA's first
+        for a, name in enumerate(INTERFERENCE_STATES):
+            if name in est.aug_names and i >= 0 and est.t[i] > t0:
+                out[g, a] = est.augmented(name)[0][i]
+        t0 = t1
+    return out
+
+
+def station_errors(res, average_s=20.0, delay_s=5.0, methods=None):
+    """True-azimuth errors (rad) at the stations of a scenario run for each method: a dict ``method -> (n,)``.
 
     Station readings are the run's measured sensors averaged over each
     stop (from ``delay_s`` after the stop, ``average_s`` long, as the
-    aiding reads them); the INS headings are the filter's at the end of
-    that window (so they carry what the filter's magnetometer heading
-    updates gave it, interference included: the estimate shows what is
-    left to find). Returns a DataFrame with one row per method asked for in
-    the scenario (and ``uncorrected``): azimuth RMS (deg) over the stations
-    above :data:`VERTICAL_INCLINATION`, and the number of stations.
+    aiding reads them); the INS headings of the batch estimate
+    (:func:`ins_estimate`) are the filter's at the end of that window (so
+    they carry what the filter's magnetometer heading updates gave it,
+    interference included: the estimate shows what is left to find).
+    ``methods``: default ``uncorrected`` and the scenario's corrections;
+    with the filter's interference states (``FilterConfig.interference_state``)
+    also :data:`INS_FILTER`, the readings less the filter's estimate of
+    their BHA (:func:`filter_interference`). Besides the methods the dict
+    has ``"t"`` (n,) the stations' times (s) and ``"filter"`` the filter's
+    own azimuth errors there (rad). Stations below
+    :data:`VERTICAL_INCLINATION` are left out.
     """
-    import pandas as pd
-
     from .attitude import C_from_quat, inc_azi_tf_from_C_bn
 
     scn, ref = res.scenario, res.ref
     mcfg = scn.magnetics
-    methods = ("uncorrected",) + tuple(mcfg.corrections if mcfg is not None else ())
+    if methods is None:
+        methods = ("uncorrected",) + tuple(mcfg.corrections if mcfg is not None else ())
+        if any(n.startswith("interference_") for n in res.estimates.aug_names):
+            methods += (INS_FILTER,)
     st = ref.stations
     f_list, b_list, t_list, k_list = [], [], [], []
     f_b, B_b = res.measured.imu.f_b, res.measured.mag
@@ -901,13 +933,40 @@ def run_summary(res, average_s=20.0, delay_s=5.0):
         from .magnetics import field_at
 
         reference = field_at(scn.plan.surface, scn.date)
-    draw = StationDraw(np.array(f_list), np.array(b_list), reference, h_ins, None)
+    f_st, B_st = np.array(f_list), np.array(b_list)
+    draw = StationDraw(f_st, B_st, reference, h_ins, None)
     sm = StationModel.from_sensor_model(scn.model, None if mcfg is None else mcfg.ins_walk,
                                         None if mcfg is None else mcfg.ins_drift)
     groups = None
+    starts = ()
     if mcfg is not None and mcfg.interference is not None:
         groups = mcfg.interference.bha_index(stations.t)
-    e = compare(stations, draw, sm, methods, groups=groups)
+        starts = tuple(mcfg.interference.starts[1:])
+    out = compare(stations, draw, sm, tuple(m for m in methods if m != INS_FILTER), groups=groups)
+    horiz = stations.inc >= VERTICAL_INCLINATION
+    if INS_FILTER in methods:
+        b = filter_interference(res.estimates, float(res.estimates.t[-1]), starts)
+        g = np.zeros(len(stations), int) if groups is None else np.asarray(groups)
+        _, azi_c, _ = survey_from_readings(f_st, B_st - b[g])
+        out[INS_FILTER] = np.where(horiz, wrap_pi(azi_c + reference.declination - stations.azi), np.nan)
+    out["filter"] = np.where(horiz, wrap_pi(a_e - stations.azi), np.nan)
+    out["t"] = stations.t
+    return {m: out[m] for m in tuple(methods) + ("filter", "t")}
+
+
+def run_summary(res, average_s=20.0, delay_s=5.0):
+    """The corrections applied to the stations of a scenario run: azimuth RMS (deg) per method.
+
+    The errors of :func:`station_errors` (the scenario's corrections, and the
+    filter's interference states when it carries them). Returns a DataFrame
+    with one row per method (and ``uncorrected``): azimuth RMS (deg) over
+    the stations above :data:`VERTICAL_INCLINATION`, and the number of
+    stations.
+    """
+    import pandas as pd
+
+    e = station_errors(res, average_s, delay_s)
+    methods = [m for m in e if m not in ("filter", "t")]
     rows = {m: {"azimuth RMS (deg)": float(np.sqrt(np.nanmean(e[m] ** 2)) / DEG),
                 "stations": int(np.sum(~np.isnan(e[m])))} for m in methods}
     return pd.DataFrame(rows).T
@@ -953,3 +1012,241 @@ def correction_map(true_field: MagneticField, model: StationModel, interference:
             for m in methods:
                 out[m][i, j] = r[m]
     return out
+
+
+# --------------------------------------------------------------------------
+# the interference as a state of the navigation filter
+# --------------------------------------------------------------------------
+
+def interference_state_table(table, meas, epochs, cfg):
+    r"""The heading updates' sensitivities to the magnetometers' additive errors in body axes, and the resets.
+
+    A heading update's measurement is the heading of readings ``B = B_0 + b``
+    (``B_0`` what the magnetometers would read without the drill string's
+    interference and their biases, ``b`` those, in body axes, nT): to first
+    order
+
+    .. math:: z = h(x) + \frac{\partial H}{\partial B}\, b
+
+    with the gradient of :func:`heading` at the readings the heading was
+    computed from (:func:`heading_gradient`, rad/nT): the epoch's averaged
+    readings for the headings of ``heading_mode="epoch"``, the station's
+    window for ``"station"``. A heading while drilling (:mod:`mwd.heading`)
+    averages readings turned back over whole turns: the cross-axial parts of
+    ``b`` average out and only the axial one stays, with the axial component
+    of the gradient at the epoch's readings (about ``-sin I sin A_m / B_h``,
+    whatever the toolface).
+
+    As a filter state (:class:`mwd.filters.Augmentation`) ``b`` is a random
+    constant per bottom-hole assembly: each state starts anew (a new value,
+    independent of the old) at the first epoch at or after each time of
+    ``meas.bha_starts``.
+
+    Parameters
+    ----------
+    table : mwd.updates.EpochTable
+        :func:`mwd.updates.tabulate` of ``meas`` at ``epochs`` for ``cfg``.
+    meas : mwd.aiding.Measurements
+        With the readings ``epoch_f_b``, ``epoch_B_b`` (and ``station_f_b``,
+        ``station_B_b``) of :func:`mwd.aiding.make_measurements`.
+    epochs : (n,) int array
+    cfg : mwd.aiding.AidingConfig
+
+    Returns
+    -------
+    (n, K, MAX_ROWS, 3) array
+        ``G``: the derivative of each kind's model by ``b_x``, ``b_y``, ``b_z``
+        (rad/nT on the heading row; zero elsewhere).
+    (n,) bool array
+        The epochs at which a new BHA's interference starts.
+    """
+    from .kinematics import DRILLING
+    from .updates import HEADING, MAX_ROWS, N_KINDS, _first_per_epoch
+
+    epochs = np.asarray(epochs, dtype=np.int64)
+    n = epochs.size
+    G = np.zeros((n, N_KINDS, MAX_ROWS, 3))
+    if meas.epoch_f_b is None:
+        raise ValueError("interference_state: the measurements carry no magnetometer readings "
+                         "(mwd.aiding.make_measurements keeps them)")
+    on = table.avail[:, HEADING]
+    drilling = (np.asarray(meas.mode) == DRILLING)[epochs]
+    f = np.asarray(meas.epoch_f_b, float)[epochs].copy()
+    B = np.asarray(meas.epoch_B_b, float)[epochs].copy()
+    if cfg.heading_mode == "station":
+        s = _first_per_epoch(np.asarray(meas.heading_epoch), meas.t.size)[epochs]
+        st = on & ~drilling & (s >= 0)
+        f[st] = np.asarray(meas.station_f_b, float)[s[st]]
+        B[st] = np.asarray(meas.station_B_b, float)[s[st]]
+    rows = on & np.all(np.isfinite(f), axis=1) & np.all(np.isfinite(B), axis=1)
+    if rows.any():
+        grad = heading_gradient(f[rows], B[rows], cfg.vertical_inclination)
+        grad[drilling[rows], 0] = 0.0  # turned back over whole turns: the cross-axial parts average out
+        grad[drilling[rows], 2] = 0.0
+        G[rows, HEADING, 0, :] = grad
+    t = np.asarray(meas.t, float)[epochs]
+    reset = np.zeros(n, bool)
+    for t0 in getattr(meas, "bha_starts", ()) or ():
+        i = int(np.searchsorted(t, t0, side="left"))
+        if 0 < i < n:  # (a BHA in before the first epoch is the one the states start with)
+            reset[i] = True
+    return G, reset
+
+
+# --------------------------------------------------------------------------
+# the corrections and the filter's interference states, measured on filter runs
+# --------------------------------------------------------------------------
+
+#: the filter runs of the chapter's goal table: (label, scenario)
+FILTER_JOBS = (("thesis well", "case1_interference"), ("east-west hold, rotating", "ew_hold_interference"),
+               ("east-west hold, sliding", "ew_hold_sliding_interference"))
+#: draws per scenario of :data:`FILTER_JOBS`
+FILTER_RUNS = 20
+#: the filter and the interference states of the runs with them (``FilterConfig.interference_state``)
+FILTER_NAME, FILTER_STATE = "ekf", "body"
+#: the cache of :func:`write_filter_results`, in ``data/results``
+FILTER_RESULTS_FILE = "interference_filter.csv"
+#: the methods of a row of :func:`filter_draw`: the corrections on the run without the states, then the filter's
+FILTER_METHODS = METHODS + (INS_FILTER, "filter_without", "filter_with")
+
+
+def with_state(scn, state=FILTER_STATE):
+    """The scenario with the filter's interference states ``state`` (:data:`mwd.filters.INTERFERENCE_AXES`)."""
+    from dataclasses import replace
+
+    return replace(scn, filter=replace(scn.filter, interference_state=state))
+
+
+def filter_draw(scn, seed, shared=None, state=FILTER_STATE):
+    """One draw of a scenario run twice with the EKF, without and with the interference states: a row (dict).
+
+    The readings (and so the uncorrected, short-collar and multi-station
+    azimuths) are the same in both runs; the INS batch estimate
+    (:func:`ins_estimate`) uses the headings of the run without the states,
+    as before the filter had them; :data:`INS_FILTER` the readings less the
+    filter's own estimate (:func:`station_errors`). ``filter_without`` and
+    ``filter_with``: the filter's own azimuth at the stations. Each method
+    gives ``<method>_ms``, the mean square station azimuth error (deg^2),
+    over ``stations`` stations; ``azimuth_deg_without`` and ``azimuth_deg_with``
+    are the runs' azimuth RMS over every epoch (:data:`mwd.metrics.RMS_COLUMNS`).
+    """
+    from .scenarios import error_free, run
+
+    shared = error_free(scn) if shared is None else shared
+    off = run(scn, FILTER_NAME, seed=seed, shared=shared)
+    on = run(with_state(scn, state), FILTER_NAME, seed=seed, shared=shared)
+    e_off = station_errors(off, methods=METHODS)
+    e_on = station_errors(on, methods=(INS_FILTER,))
+    e = {m: e_off[m] for m in METHODS} | {INS_FILTER: e_on[INS_FILTER], "filter_without": e_off["filter"],
+                                          "filter_with": e_on["filter"]}
+    ok = ~np.isnan(e["uncorrected"])
+    row = {"seed": int(seed), "stations": int(ok.sum())}
+    row.update({f"{m}_ms": float(np.mean((e[m][ok] / DEG) ** 2)) for m in FILTER_METHODS})
+    row.update(azimuth_deg_without=float(off.rms["azimuth_deg"]), azimuth_deg_with=float(on.rms["azimuth_deg"]))
+    return row
+
+
+def filter_results_table(runs=FILTER_RUNS, jobs=FILTER_JOBS, part_dir=None, progress=None):
+    """The rows of :func:`filter_draw` for seeds ``1 .. runs`` of every job, and each job's scenario hash.
+
+    With ``part_dir`` each finished job is kept there (one CSV, written atomically) and a rerun takes it from
+    there when its hash and draws still match. Returns ``(table, hashes)``.
+    """
+    import os
+    from pathlib import Path
+
+    import pandas as pd
+
+    from .montecarlo import scenario_hash
+    from .scenarios import error_free, load_scenario
+
+    frames, hashes = [], {}
+    for label, name in jobs:
+        scn = load_scenario(name)
+        hashes[label] = h = scenario_hash(with_state(scn))
+        part = None if part_dir is None else Path(part_dir) / f"{name}.csv"
+        if part is not None and part.exists():
+            frame = pd.read_csv(part)
+            if frame.scenario_hash.iloc[0] == h and len(frame) == runs:
+                frames.append(frame.drop(columns="scenario_hash"))
+                continue
+        shared = error_free(scn)
+        rows = []
+        for seed in range(1, runs + 1):
+            rows.append({"label": label, "scenario": name, **filter_draw(scn, seed, shared)})
+            if progress is not None:
+                progress(label, seed)
+        frame = pd.DataFrame(rows)
+        if part is not None:
+            part.parent.mkdir(parents=True, exist_ok=True)
+            tmp = part.parent / f".{part.name}.tmp"
+            frame.assign(scenario_hash=h).to_csv(tmp, index=False)
+            os.replace(tmp, part)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True), hashes
+
+
+def _filter_results_path():
+    from .paths import DATA_DIR
+
+    return DATA_DIR / "results" / FILTER_RESULTS_FILE
+
+
+def write_filter_results(runs=FILTER_RUNS, path=None, part_dir=None, progress=None):
+    """Run :func:`filter_results_table` and write it with its provenance header, atomically, to ``path``."""
+    import os
+
+    from . import __version__
+
+    table, hashes = filter_results_table(runs, part_dir=part_dir, progress=progress)
+    path = _filter_results_path() if path is None else path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    head = [f"# Filter runs of the interference scenarios (mwd.interference.FILTER_JOBS), seeds 1-{runs}, "
+            f"{FILTER_NAME} without and with interference_state {FILTER_STATE}",
+            f"# package_version: {__version__}"]
+    head += [f"# scenario_hash {label}: {h}" for label, h in hashes.items()]
+    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write("\n".join(head) + "\n")
+        table.to_csv(f, index=False)
+    os.replace(tmp, path)
+    return path
+
+
+def read_filter_results(path=None, check=True):
+    """The table of :func:`write_filter_results`; ValueError naming the file when it is missing, or (``check``)
+    was made by another package version or for scenarios that have changed since."""
+    import pandas as pd
+
+    from . import __version__
+    from .files import comment_fields
+    from .montecarlo import scenario_hash
+    from .scenarios import load_scenario
+
+    path = _filter_results_path() if path is None else path
+    meta = comment_fields(path, "run tools/results_interference.py")
+    if check:
+        if meta.get("package_version") != __version__:
+            raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
+                             f"{__version__!r}; run tools/results_interference.py")
+        for label, name in FILTER_JOBS:
+            if meta.get(f"scenario_hash {label}") != scenario_hash(with_state(load_scenario(name))):
+                raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was "
+                                 "made; run tools/results_interference.py")
+    return pd.read_csv(path, comment="#")
+
+
+def filter_summary(table):
+    """Azimuth RMS (deg) at the stations per scenario (rows, in the order of :data:`FILTER_JOBS`) and method of
+    :data:`FILTER_METHODS` (columns), pooled over stations and draws, with the draws counted (``draws``)."""
+    import pandas as pd
+
+    out = {}
+    for label, _ in FILTER_JOBS:
+        t = table[table.label == label]
+        if not len(t):
+            continue
+        n = t.stations.to_numpy(float)
+        out[label] = {m: float(np.sqrt(np.sum(t[f"{m}_ms"] * n) / n.sum())) for m in FILTER_METHODS}
+        out[label]["draws"] = int(len(t))
+    return pd.DataFrame(out).T

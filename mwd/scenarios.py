@@ -37,7 +37,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         (each overrides the value either way), consider_md_error (off|add|floor: the MD error's variance in the
         reported position covariance, mwd.filters.consider_md_error), md_error_state (true: the MD error a
         16th filter state, mwd.updates.md_state_table; needs consider_md_error off), rotation_noise (gyro-bias
-        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false)
+        process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false),
+        interference_state (off|axial|body: the magnetometers' additive error along the tool axis, or in all three
+        body axes, as random-constant filter states per BHA seen by the heading updates,
+        mwd.interference.interference_state_table; default off), interference_sigma_nT (their prior sigma, 500)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -91,7 +94,7 @@ _SECTIONS = {
                "station_coordinates"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
-               "q_ba", "q_pos", "alpha"),
+               "q_ba", "q_pos", "alpha", "interference_state", "interference_sigma_nT"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 _SHOCK_KEYS = ("start_s", "peak_g", "axis", "duration_s", "count", "interval_s")
@@ -327,11 +330,15 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise")
+    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "interference_state",
+             "interference_sigma_nT")
     with fn.reported():
         fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                        **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
-                                md_error_state=fn["md_error_state"].boolean(None)))
+                                md_error_state=fn["md_error_state"].boolean(None),
+                                interference_state=fn["interference_state"].choice(
+                                    tuple(filters.INTERFERENCE_AXES), None),
+                                interference_sigma=fn["interference_sigma_nT"].number(None, positive=True)))
     if gcomp is not None and gcomp.process_noise and gcomp.residual > 0:
         # the residual drift over the drilling between two heading fixes: a turn window, or a whole stand
         gap = (acfg.hwd_turns * 2 * math.pi / sched.toolface_rate if acfg.heading_while_drilling
@@ -516,6 +523,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stat
                                         scn.environment.vibration_band)} if acfg.heading_while_drilling else {}))
     if survey:  # the station coordinates from the tool's own surveys, filled in by the filter loop
         meas = survey_mode.apply(meas, ref, sdraw, well_m, acfg)
+    if mcfg is not None and mcfg.interference is not None:  # the rig knows when a new BHA goes in
+        meas.bha_starts = tuple(float(t) for t in mcfg.interference.starts[1:])
     timings["aiding and alignment"] = time.perf_counter() - t0
     return shared, measured, meas, field_
 

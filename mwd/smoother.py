@@ -76,9 +76,10 @@ class ForwardMoments:
         this one; ``cross``: the cross-covariance of the error at the epoch
         before with the predicted error at this one (row: the epoch before).
         Row 0 links the initial state and is not used.
-    md_pred : array (n,) or None
-        With the MD error state (:attr:`mwd.filters.FilterConfig.md_error_state`): its
-        predicted value at each epoch (m); the covariances are then 16 x 16.
+    aug_pred : array (n, A) or None
+        With ``A`` augmented states (:class:`mwd.filters.Augmentation`: the MD error,
+        the interference): their predicted values at each epoch; the covariances are
+        then (15 + A) square.
     """
 
     link_kind: str
@@ -90,19 +91,19 @@ class ForwardMoments:
     P_pred: np.ndarray
     P_filt: np.ndarray
     link: np.ndarray
-    md_pred: np.ndarray | None = None
+    aug_pred: np.ndarray | None = None
 
     @classmethod
     def empty(cls, n, link_kind, P_filt, n_states=15):
         """Room for ``n`` epochs, the filtered covariances in ``P_filt`` (n, n_states, n_states);
-        ``n_states`` 16 with the MD error state."""
+        ``n_states`` 15 plus the augmented states."""
         if link_kind not in LINKS:
             raise ValueError(f"link_kind: {link_kind!r} must be one of {LINKS}")
-        if n_states not in (15, 16):
-            raise ValueError(f"n_states: {n_states!r} must be 15, or 16 with the MD error state")
+        if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or n_states < 15:
+            raise ValueError(f"n_states: {n_states!r} must be 15, or more with augmented states")
         m = np.empty
         return cls(link_kind, m((n, 4)), m((n, 3)), m((n, 3)), m((n, 3)), m((n, 3)), m((n, n_states, n_states)),
-                   P_filt, m((n, n_states, n_states)), m(n) if n_states == 16 else None)
+                   P_filt, m((n, n_states, n_states)), m((n, n_states - 15)) if n_states > 15 else None)
 
     @property
     def nbytes(self):
@@ -207,15 +208,18 @@ def smooth(est):
           for k in range(n)]
     xp = [NavStates(m.q_pred[k:k + 1], m.v_pred[k:k + 1], m.pos_pred[k:k + 1], m.bg_pred[k:k + 1],
                     m.ba_pred[k:k + 1]) for k in range(n)]
-    if m.md_pred is None:
+    if m.aug_pred is None:
         xs, Ps, _ = rts(xf, m.P_filt, xp, m.P_pred, m.link, m.link_kind,
                         lambda x, d: boxplus(x, d[None, :]), lambda x1, x0: boxminus(x1, x0)[0])
         md = {}
-    else:  # the MD error state rides along as a 16th, additive, component
-        xs, Ps, _ = rts(list(zip(xf, est.md)), m.P_filt, list(zip(xp, m.md_pred)), m.P_pred, m.link, m.link_kind,
-                        lambda x, d: (boxplus(x[0], d[None, :]), x[1] + d[15]),
+    else:  # the augmented states (the MD error, the interference) ride along as additive components
+        from .filters import _aug_out
+
+        xs, Ps, _ = rts(list(zip(xf, est.aug)), m.P_filt, list(zip(xp, m.aug_pred)), m.P_pred, m.link, m.link_kind,
+                        lambda x, d: (boxplus(x[0], d[None, :]), x[1] + d[15:]),
                         lambda x1, x0: np.r_[boxminus(x1[0], x0[0])[0], x1[1] - x0[1]])
-        md = {"md": np.array([x[1] for x in xs]), "md_sigma": np.sqrt(Ps[:, 15, 15])}
+        aug = np.array([x[1] for x in xs])
+        md = _aug_out(est.aug_names, np.hstack([aug, np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, 15:]]))
         xs = [x[0] for x in xs]
     cat = lambda name: np.concatenate([getattr(x, name) for x in xs])  # noqa: E731
     sigma = np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, :15]

@@ -157,7 +157,7 @@ def test_smoother_carries_the_md_state(md_scenario):
     # at least as well as the filtered one at every epoch, and better where data follow
     a = scenarios.run(md_scenario, "ekf", smooth=True)
     b = scenarios.run(md_scenario, "ekf", smooth=True, filter_options={"compiled": False})
-    np.testing.assert_allclose(a.estimates.moments.md_pred, b.estimates.moments.md_pred, rtol=0, atol=5e-5)
+    np.testing.assert_allclose(a.estimates.moments.aug_pred, b.estimates.moments.aug_pred, rtol=0, atol=5e-5)
     s = a.smoothed
     assert s.md.shape == s.md_sigma.shape == a.estimates.md.shape and s.sigma.shape[1] == 15
     assert np.all(s.md_sigma <= a.estimates.md_sigma * (1 + 1e-9))
