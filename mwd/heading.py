@@ -680,3 +680,32 @@ def summary(draws, verdicts):
     for k in ("inside", "above", "below", "median"):
         out[f"nees_{k}"] = v[k].to_numpy() if k in v else np.nan
     return out
+
+
+def nees_by_mode(epochs, stations):
+    """The heading NEES of :data:`EPOCHS_FILE` split by drilling mode: per configuration and mode.
+
+    ``epochs``: the second table of :func:`read_results` (the NEES averaged
+    over the draws every :data:`EPOCH_EVERY_S` seconds, with its bounds);
+    ``stations``: the run's stops, a DataFrame with ``t_start_s`` and
+    ``t_end_s`` (:attr:`mwd.kinematics.Reference.stations`). Returns a
+    DataFrame indexed by (label, mode), mode ``"drilling"`` or ``"stop"``,
+    with the share of epochs inside the bounds, above and below them, the
+    median NEES and the number of epochs.
+    """
+    import pandas as pd  # noqa: PLC0415
+
+    ep = epochs.dropna(subset=["nees_heading"]).copy()
+    t = ep.t_s.to_numpy()
+    stop = np.zeros(t.size, bool)
+    for a, b in zip(stations.t_start_s.to_numpy(), stations.t_end_s.to_numpy()):
+        stop |= (t >= a) & (t <= b)
+    ep["mode"] = np.where(stop, "stop", "drilling")
+    ep["below"] = ep.nees_heading < ep.nees_heading_lo
+    ep["above"] = ep.nees_heading > ep.nees_heading_hi
+    ep["inside"] = ~(ep.below | ep.above)
+    labels = [j[0] for j in RESULT_JOBS if j[0] in set(ep.label)]
+    g = ep.groupby(["label", "mode"], sort=False)
+    out = pd.DataFrame({"inside": g.inside.mean(), "above": g.above.mean(), "below": g.below.mean(),
+                        "median": g.nees_heading.median(), "epochs": g.size()})
+    return out.reindex(pd.MultiIndex.from_product([labels, ["drilling", "stop"]], names=["label", "mode"]))

@@ -186,6 +186,26 @@ def test_cli_bad_interference_one_line_status_2(tmp_path, capsys):
     assert err.count("\n") == 1 and "magnetics.interference.axial_nT" in err and "80000" in err
 
 
+@pytest.mark.parametrize("section, key, words", [
+    ({"reference": {"model": "none"}, "corrections": ["short_collar"]}, "magnetics.corrections[1]",
+     "short_collar compares the readings with the reference field"),
+    ({"interference": {"axial_nT": 300, "changes": [{"at_s": 9.9e6, "axial_nT": 450}]}},
+     "magnetics.interference.changes[1].at_s", "after the last station of the run"),
+    ({"interference": {"axial_nT": 30000, "cross_nT": [50000, 0]}}, "magnetics.interference",
+     "an interference of 58310 nT is not smaller than the Earth's total field"),
+])
+def test_cli_bad_magnetics_one_line_status_2(tmp_path, capsys, section, key, words):
+    # the bad input: a correction without the field, a BHA change outside the run, an interference
+    # (here axial and cross-axial together) as large as the field: one line naming file and key, status 2
+    from mwd import cli
+
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(_scenario_dict(**section)))
+    assert cli.main(["simulate", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"bad.yaml: {key}" in err and words in err, err
+
+
 def test_thesis_cases_have_no_magnetics_section():
     from mwd import scenarios
 
