@@ -257,7 +257,8 @@ class Estimates:
         """The estimate (n,) and standard deviation (n,) of the augmented state ``name``; ValueError if the
         filter did not carry it."""
         if name not in self.aug_names:
-            raise ValueError(f"augmented state: {name!r} is not among this run's ({', '.join(self.aug_names) or 'none'})")
+            have = ", ".join(self.aug_names) or "none"
+            raise ValueError(f"augmented state: {name!r} is not among this run's ({have})")
         i = self.aug_names.index(name)
         return self.aug[:, i], self.aug_sigma[:, i]
 

@@ -30,7 +30,13 @@ Corrections, each one function:
 * :func:`ins_estimate` - the biases estimated from the difference between
   the magnetic headings and the INS's gyro-carried headings at the stations
   (an estimator on the INS's station azimuths, outside the navigation
-  filter).
+  filter);
+* the interference as states of the navigation filter
+  (``FilterConfig.interference_state``): :func:`interference_state_table`
+  gives the heading updates' sensitivity to it, :func:`filter_interference`
+  the filter's estimate per BHA, and :func:`station_errors` the stations
+  corrected with it beside the other corrections (:func:`filter_draw` on
+  filter runs, cached by :func:`write_filter_results`).
 
 :func:`simulate_stations` draws the readings of a run's stations (a
 station-level Monte Carlo: no filter run), :func:`compare` applies the
@@ -468,7 +474,8 @@ def ins_estimate(f_b, B_b, heading_ins, t, declination, walk, noise=0.1 * DEG, b
     no attitude to compare.
 
     This is an estimator on the INS's station headings, not a state of the
-    navigation filter: the filter's heading updates still carry the
+    navigation filter (that is ``FilterConfig.interference_state``,
+    :func:`interference_state_table`): the filter's heading updates still carry the
     interference, and what the filter knows of its heading's correlations
     between stations enters only through ``walk`` and ``drift_prior``.
 

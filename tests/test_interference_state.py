@@ -195,3 +195,14 @@ def test_bad_input_is_named(itf_scenario, tmp_path):
     src.write_text("plan: thesis_table_5_4.yaml\nfilter:\n  interference_sigma_nT: -1\n")
     with pytest.raises(ValueError, match=r"s.yaml: filter.interference_sigma_nT"):
         scenarios.load_scenario(src)
+
+
+def test_the_cached_filter_runs_are_what_the_package_computes():
+    # data/results/interference_filter.csv (tools/results_interference.py): rerun seed 1 of the sliding hold
+    table = interference.read_filter_results()
+    assert list(table.groupby("label", sort=False).size().index) == [j[0] for j in interference.FILTER_JOBS]
+    assert (table.groupby("label").size() >= 20).all()
+    stored = table[(table.label == "east-west hold, sliding") & (table.seed == 1)].iloc[0]
+    row = interference.filter_draw(scenarios.load_scenario("ew_hold_sliding_interference"), 1)
+    for k, v in row.items():
+        assert stored[k] == v, k
