@@ -260,7 +260,6 @@ RESULT_JOBS = (
     ("Case 5b", "case5b", "ekf", None, RESULT_RUNS),
     ("Case 5b, detection", "case5b_detect", "ekf", None, RESULT_RUNS),
     ("Case 5, detection, UKF", "case5_detect", "ukf", None, RESULT_RUNS),
-    ("Case 5b, detection, UKF", "case5b_detect", "ukf", None, RESULT_RUNS),
     ("Case 1, detection", "case1", "ekf", True, QUIET_RUNS),
     ("Case 2, detection", "case2", "ekf", True, QUIET_RUNS),
     ("Case 3, detection", "case3", "ekf", True, QUIET_RUNS),
