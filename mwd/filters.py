@@ -824,10 +824,8 @@ def _aug_setup(filt, meas):
     if not (md or axes):
         return
     if not hasattr(filt, "aug"):
-        key = "md_error_state" if md else "interference_state"
-        what = "an MD error state" if md else "interference states"
-        raise ValueError(f"{key}: the {filt.name} filter has no {'MD error state' if md else what} "
-                         "(ukf and ekf have)")
+        key, what = ("md_error_state", "MD error state") if md else ("interference_state", "interference states")
+        raise ValueError(f"{key}: the {filt.name} filter has no {what} (ukf and ekf have)")
     if md and filt.aug.index(MD_STATE) is None:
         filt.augment_md(meas.config.md_sigma, meas.config.md_corr_time)
     names = tuple(INTERFERENCE_STATES[a] for a in axes)

@@ -30,7 +30,7 @@ def test_the_hash_ignores_options_added_later_at_their_default(case1):
     h = montecarlo.scenario_hash(case1)
     ext, cls = _extended(case1.aiding, "station_source", "plan")
     assert montecarlo.scenario_hash(replace(case1, aiding=ext)) == h
-    ext_f, _ = _extended(case1.filter, "interference_state", False)
+    ext_f, _ = _extended(case1.filter, "lever_arm_state", False)
     assert montecarlo.scenario_hash(replace(case1, filter=ext_f)) == h
     # the same option set to another value changes it
     changed = cls(**{**{f.name: getattr(ext, f.name) for f in dataclasses.fields(ext)}, "station_source": "gps"})
