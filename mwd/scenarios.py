@@ -41,7 +41,10 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         16th filter state, mwd.updates.md_state_table; needs consider_md_error off), rotation_noise (gyro-bias
         process noise where the string starts or stops turning, mwd.heading.rotation_inflation; default false),
         q_att_rest (the attitude noise density at rest, rad/sqrt(s), at most q_att, which then holds while
-        drilling only; default none: q_att throughout)
+        drilling only; default none: q_att throughout),
+        interference_state (off|axial|body: the magnetometers' additive error along the tool axis, or in all three
+        body axes, as random-constant filter states per BHA seen by the heading updates,
+        mwd.interference.interference_state_table; default off), interference_sigma_nT (their prior sigma, 500)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -96,7 +99,7 @@ _SECTIONS = {
                "station_coordinates", "heading_error"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
-               "q_ba", "q_pos", "alpha", "q_att_rest"),
+               "q_ba", "q_pos", "alpha", "q_att_rest", "interference_state", "interference_sigma_nT"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 #: what the velocity errors are taken against (:attr:`Scenario.velocity_truth`)
@@ -341,11 +344,15 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     fcfg = filters.FilterConfig()
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
-    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_att_rest")
+    flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_att_rest",
+             "interference_state", "interference_sigma_nT")
     with fn.reported():
         fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                        **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
-                                md_error_state=fn["md_error_state"].boolean(None)))
+                                md_error_state=fn["md_error_state"].boolean(None),
+                                interference_state=fn["interference_state"].choice(
+                                    tuple(filters.INTERFERENCE_AXES), None),
+                                interference_sigma=fn["interference_sigma_nT"].number(None, positive=True)))
     if gcomp is not None and gcomp.process_noise and gcomp.residual > 0:
         # the residual drift over the drilling between two heading fixes: a turn window, or a whole stand
         gap = (acfg.hwd_turns * 2 * math.pi / sched.toolface_rate if acfg.heading_while_drilling
@@ -575,6 +582,8 @@ def measure(scn: Scenario, seed=None, shared=None, timings=None, own=False, stat
         meas = survey_mode.apply(meas, ref, sdraw, well_m, acfg)
     if acfg.heading_error == "white":  # the headings as the filter models them, from a stream of their own
         meas = aiding.white_headings(meas, ref, np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(3,))))
+    if mcfg is not None and mcfg.interference is not None:  # the rig knows when a new BHA goes in
+        meas.bha_starts = tuple(float(t) for t in mcfg.interference.starts[1:])
     timings["aiding and alignment"] = time.perf_counter() - t0
     return shared, measured, meas, field_
 
