@@ -20,14 +20,14 @@ export PYDEVD_DISABLE_FILE_VALIDATION := 1
 .PHONY: setup book test unit notebooks benchmarks layout results clean
 
 # the package is installed with its dependencies checked (no --no-deps): a dependency that
-# pyproject.toml declares and requirements.txt lacks is installed, not hidden. --no-compile: pip
-# does not byte-compile every installed module up front; Python compiles the ones imported, once,
-# on first import (about two thirds of the install's CPU time saved)
+# pyproject.toml declares and requirements.txt lacks is installed, not hidden. pip byte-compiles what
+# it installs: with PYTHONDONTWRITEBYTECODE set (as on this machine) nothing else would, and every
+# process would compile each module it imports again
 $(STAMP): requirements.txt pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet --no-compile -r requirements.txt
-	$(BIN)/python -m pip install --quiet --no-compile --no-build-isolation -e '.[test,book]'
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e '.[test,book]'
 	@touch $@
 
 setup: $(STAMP)

@@ -64,7 +64,7 @@ sphinx:
     nitpick_ignore_regex:
       - [py:class, '.*[\s"''{}()/,].*']
       - [py:class, '[a-z_][a-z0-9_]*|\d+']
-      - [py:class, 'North|East|TVD|Hz']
+      - [py:class, 'North|East|TVD|Hz|A|nT']
       - [py:class, '(numpy|pandas|datetime|filterpy|pathlib)\..+|DataFrame']
       # the compiled kernels (mwd._kernels, mwd._ekf) are internals without an API page
       - ['py:.*', 'mwd\._.*']

@@ -44,9 +44,11 @@ from .paths import DATA_DIR
 
 #: the state groups of the consistency goal
 GROUPS = ("position", "velocity", "attitude", "heading")
-#: the cached tables (in ``data/results``)
+#: the cached table of the jobs (in ``data/results``)
 TABLE_FILE = "consistency_ablations.csv"
+#: the cached rows of every draw (in ``data/results``)
 DRAWS_FILE = "consistency_ablations_draws.csv"
+#: the cached NEES at the kept epochs (in ``data/results``)
 EPOCHS_FILE = "consistency_ablations_epochs.csv"
 #: the scenarios ablated
 CASES = ("case1_consistent_md", "case3_consistent_md")

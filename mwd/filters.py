@@ -418,7 +418,7 @@ class _Augmented:
 class UKF(_Augmented):
     """The thesis' 15-state UKF with the mechanization as its process model.
 
-    With augmented states (:meth:`augment`, :meth:`augment_md`; run by :func:`run_filter` for
+    With augmented states (:meth:`augment`, ``augment_md``; run by :func:`run_filter` for
     ``FilterConfig.md_error_state`` and ``interference_state``) each sigma point carries its own
     value of each, multiplied by the state's transition factor in the prediction and added
     through the models' sensitivities ``G`` in the updates.

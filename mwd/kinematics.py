@@ -325,7 +325,7 @@ class LeanReference(Reference):
     with ``ref.name = None`` once a run no longer needs them); the first
     read of a left-out array calls ``recipe`` (the
     :func:`reference_trajectory` call that made the reference, e.g. a
-    :func:`functools.partial`) and fills in every left-out array from it,
+    ``functools.partial``) and fills in every left-out array from it,
     bit for bit what the full reference holds. :meth:`at` computes the
     samples it is asked for alone (``recipe(samples=idx)``), without filling
     anything in. A Case 1 run keeps 49 of the 153 bytes a sample of the
