@@ -645,6 +645,32 @@ def stations_solution(sd: StationDraws, draw=0, solution="stations") -> pd.DataF
 # a well's stations and the reference solution
 
 
+def welleng_covariances(md, inc, azi, field: MagneticField, location, model, date) -> dict:
+    """welleng's linearized ISCWSA covariances of the stations ``md`` (m), ``inc``, ``azi`` (rad), the outside
+    reference the chapters set the simulation beside.
+
+    ``field`` is the reference field (:class:`mwd.magnetics.MagneticField`), ``location`` the surface
+    (:class:`mwd.earth.SurfaceLocation`), ``model`` the name of one of welleng's error models (e.g.
+    ``"ISCWSA MWD Rev5.11"``) and ``date`` its survey date. welleng's header takes degrees. Returns
+    ``{"cov_nev": (n, 3, 3), "cov_hla": (n, 3, 3), "terms": {term: (3, 3) NEV covariance at TD}}`` in m^2,
+    North-East-Vertical down and high side-lateral-along hole. Needs welleng (the test and book extras).
+    """
+    import warnings
+
+    import welleng
+
+    header = welleng.survey.SurveyHeader(
+        latitude=location.lat / DEG, longitude=location.lon / DEG, altitude=location.h, survey_date=date,
+        azi_reference="true", b_total=field.total, dip=field.dip / DEG, declination=field.declination / DEG,
+        deg=True, depth_unit="meters")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # it warns that it works offline
+        s = welleng.survey.Survey(md=md, inc=np.asarray(inc) / DEG, azi=np.asarray(azi) / DEG, header=header,
+                                  error_model=model)
+    terms = {k: np.asarray(e.cov_NEV)[-1] for k, e in s.err.errors.errors.items()}
+    return {"cov_nev": np.asarray(s.cov_nev), "cov_hla": np.asarray(s.cov_hla), "terms": terms}
+
+
 def plan_stations(plan, step=30.0, md=None):
     """True stations of a planned well: MD every ``step`` metres from the wellhead plus TD, or at ``md``.
 

@@ -794,6 +794,31 @@ def summary_table(draws) -> pd.DataFrame:
     return pd.DataFrame.from_dict(rows, orient="index")
 
 
+def interval_text(r) -> str:
+    """A ``(value, lo, hi)`` triple (:func:`sigma_ratio`) as ``"value (lo–hi)"``, two decimals."""
+    return f"{r[0]:.2f} ({r[1]:.2f}–{r[2]:.2f})"
+
+
+def goal_verdict(intervals, limit) -> str:
+    """Whether ratios ``(value, lo, hi)`` meet a goal of at most ``limit``: ``"yes"`` when every interval lies
+    at or below it, ``"no"`` when one lies wholly above it, otherwise ``"within the interval"`` (the draws
+    cannot tell)."""
+    if all(r[2] <= limit for r in intervals):
+        return "yes"
+    if any(r[1] > limit for r in intervals):
+        return "no"
+    return "within the interval"
+
+
+def coverage_text(row, label) -> str:
+    """One method's row of :func:`summary_table` whose share inside its 95 % ellipse misses the binomial
+    interval, as text: the share, above or below the interval, and the reported against the draws' lateral
+    sigma (m)."""
+    where = "above" if row.inside_95 > row.interval_hi else "below"
+    return (f"{label}: {100 * row.inside_95:.0f} % ({where}; reported lateral σ {row.reported_lateral:.2f} m, "
+            f"the draws' {row.lateral:.2f} m)")
+
+
 def sigma_ratio(a, b, level=0.95, n_boot=2000, seed=0):
     """The ratio of the 1-sigma spreads ``std(a) / std(b)`` of paired draws (d,) and its bootstrap interval.
 
