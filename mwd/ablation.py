@@ -30,7 +30,6 @@ refusing a stale one. ``python tools/results_consistency.py`` remakes it.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -38,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__, consistency, filters, metrics, montecarlo, scenarios
-from .files import comment_fields
+from .files import comment_fields, write_commented_csv
 from .kinematics import DRILLING
 from .paths import DATA_DIR
 
@@ -181,13 +180,7 @@ def summarize(avg):
 
 
 def _write(path, frame, head, float_format=None):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write("".join(f"# {k}: {v}\n" for k, v in head.items()))
-        frame.to_csv(f, index=False, float_format=float_format)
-    os.replace(tmp, path)
+    write_commented_csv(path, [f"{k}: {v}" for k, v in head.items()], frame, float_format)
 
 
 #: the ablations whose per-epoch averages the cache keeps (the chapter's figure of the NEES over time)

@@ -95,6 +95,43 @@ def comment_fields(path, remedy="") -> dict:
     return dict(line.strip().split(": ", 1) for line in comment_lines(path, remedy) if ": " in line)
 
 
+def write_commented_csv(path, comments, frame: pd.DataFrame, float_format=None) -> Path:
+    """Write ``frame`` as CSV (no index) after its provenance lines, atomically: ``# `` + each line of
+    ``comments`` (read back by :func:`comment_lines`), then the table; a temporary file beside ``path`` is
+    renamed over it, so a half-written file is never read."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write("".join(f"# {line}\n" for line in comments))
+        frame.to_csv(f, index=False, float_format=float_format)
+    os.replace(tmp, path)
+    return path
+
+
+def finished_part(part, scenario_hash, rows):
+    """The rows of a finished job kept at ``part`` (:func:`keep_part`), or None when there is none or it is
+    of another scenario hash or number of rows (the job is then run again)."""
+    if part is None or not Path(part).exists():
+        return None
+    frame = pd.read_csv(part)
+    if frame.scenario_hash.iloc[0] == scenario_hash and len(frame) == rows:
+        return frame.drop(columns="scenario_hash")
+    return None
+
+
+def keep_part(part, frame: pd.DataFrame, scenario_hash):
+    """Keep a finished job's rows at ``part`` (with its scenario hash), atomically; nothing when ``part`` is
+    None."""
+    if part is None:
+        return
+    part = Path(part)
+    part.parent.mkdir(parents=True, exist_ok=True)
+    tmp = part.parent / f".{part.name}.tmp"
+    frame.assign(scenario_hash=scenario_hash).to_csv(tmp, index=False)
+    os.replace(tmp, part)
+
+
 def read_csv_columns(path, columns):
     """Numeric columns of a CSV table with a header line.
 

@@ -1159,11 +1159,11 @@ def filter_results_table(runs=FILTER_RUNS, jobs=FILTER_JOBS, part_dir=None, prog
     With ``part_dir`` each finished job is kept there (one CSV, written atomically) and a rerun takes it from
     there when its hash and draws still match. Returns ``(table, hashes)``.
     """
-    import os
     from pathlib import Path
 
     import pandas as pd
 
+    from .files import finished_part, keep_part
     from .montecarlo import scenario_hash
     from .scenarios import error_free, load_scenario
 
@@ -1172,23 +1172,16 @@ def filter_results_table(runs=FILTER_RUNS, jobs=FILTER_JOBS, part_dir=None, prog
         scn = load_scenario(name)
         hashes[label] = h = scenario_hash(with_state(scn))
         part = None if part_dir is None else Path(part_dir) / f"{name}.csv"
-        if part is not None and part.exists():
-            frame = pd.read_csv(part)
-            if frame.scenario_hash.iloc[0] == h and len(frame) == runs:
-                frames.append(frame.drop(columns="scenario_hash"))
-                continue
-        shared = error_free(scn)
-        rows = []
-        for seed in range(1, runs + 1):
-            rows.append({"label": label, "scenario": name, **filter_draw(scn, seed, shared)})
-            if progress is not None:
-                progress(label, seed)
-        frame = pd.DataFrame(rows)
-        if part is not None:
-            part.parent.mkdir(parents=True, exist_ok=True)
-            tmp = part.parent / f".{part.name}.tmp"
-            frame.assign(scenario_hash=h).to_csv(tmp, index=False)
-            os.replace(tmp, part)
+        frame = finished_part(part, h, runs)
+        if frame is None:
+            shared = error_free(scn)
+            rows = []
+            for seed in range(1, runs + 1):
+                rows.append({"label": label, "scenario": name, **filter_draw(scn, seed, shared)})
+                if progress is not None:
+                    progress(label, seed)
+            frame = pd.DataFrame(rows)
+            keep_part(part, frame, h)
         frames.append(frame)
     return pd.concat(frames, ignore_index=True), hashes
 
@@ -1201,23 +1194,16 @@ def _filter_results_path():
 
 def write_filter_results(runs=FILTER_RUNS, path=None, part_dir=None, progress=None):
     """Run :func:`filter_results_table` and write it with its provenance header, atomically, to ``path``."""
-    import os
-
     from . import __version__
+    from .files import write_commented_csv
 
     table, hashes = filter_results_table(runs, part_dir=part_dir, progress=progress)
     path = _filter_results_path() if path is None else path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    head = [f"# Filter runs of the interference scenarios (mwd.interference.FILTER_JOBS), seeds 1-{runs}, "
+    head = [f"Filter runs of the interference scenarios (mwd.interference.FILTER_JOBS), seeds 1-{runs}, "
             f"{FILTER_NAME} without and with interference_state {FILTER_STATE}",
-            f"# package_version: {__version__}"]
-    head += [f"# scenario_hash {label}: {h}" for label, h in hashes.items()]
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write("\n".join(head) + "\n")
-        table.to_csv(f, index=False)
-    os.replace(tmp, path)
-    return path
+            f"package_version: {__version__}"]
+    head += [f"scenario_hash {label}: {h}" for label, h in hashes.items()]
+    return write_commented_csv(path, head, table)
 
 
 def read_filter_results(path=None, check=True):

@@ -58,7 +58,6 @@ thesis' cases run as the thesis ran them.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -66,7 +65,7 @@ import numpy as np
 import pandas as pd
 from scipy.stats import chi2
 
-from .files import comment_fields
+from .files import comment_fields, finished_part, keep_part, write_commented_csv
 from .imu import IMUData
 from .metrics import RMS_COLUMNS
 from .paths import DATA_DIR
@@ -293,20 +292,13 @@ def results_table(workers=2, jobs=RESULT_JOBS, part_dir=None):
         scn = job_scenario(name, det)
         hashes[label] = h = montecarlo.scenario_hash(scn)
         part = None if part_dir is None else Path(part_dir) / f"{label.replace(' ', '_').replace(',', '')}.csv"
-        if part is not None and part.exists():
-            frame = pd.read_csv(part)
-            if frame.scenario_hash.iloc[0] == h and len(frame) == runs:
-                frames.append(frame.drop(columns="scenario_hash"))
-                continue
-        rows = [{"label": label, "scenario": name, "filter": filt,
-                 **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}}
-                for row, _ in montecarlo.run_draws(scn, filt, list(range(1, runs + 1)), workers=workers)]
-        frame = pd.DataFrame(rows)
-        if part is not None:
-            part.parent.mkdir(parents=True, exist_ok=True)
-            tmp = part.parent / f".{part.name}.tmp"
-            frame.assign(scenario_hash=h).to_csv(tmp, index=False)
-            os.replace(tmp, part)
+        frame = finished_part(part, h, runs)
+        if frame is None:
+            rows = [{"label": label, "scenario": name, "filter": filt,
+                     **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}}
+                    for row, _ in montecarlo.run_draws(scn, filt, list(range(1, runs + 1)), workers=workers)]
+            frame = pd.DataFrame(rows)
+            keep_part(part, frame, h)
         frames.append(frame)
     return pd.concat(frames, ignore_index=True), hashes
 
@@ -324,16 +316,10 @@ def write_results(workers=2, path=None, part_dir=None):
 def _write_table(table, hashes, path):
     from . import __version__  # noqa: PLC0415 (the package imports this module)
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    head = ["# Monte Carlo draws of the shock configurations (mwd.shocks.RESULT_JOBS), seeds from 1",
-            f"# package_version: {__version__}"]
-    head += [f"# scenario_hash {label}: {h}" for label, h in hashes.items()]
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write("\n".join(head) + "\n")
-        table.to_csv(f, index=False)
-    os.replace(tmp, path)
-    return path
+    head = ["Monte Carlo draws of the shock configurations (mwd.shocks.RESULT_JOBS), seeds from 1",
+            f"package_version: {__version__}"]
+    head += [f"scenario_hash {label}: {h}" for label, h in hashes.items()]
+    return write_commented_csv(path, head, table)
 
 
 def rehash_results(path=None):
