@@ -26,16 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-
-def _seeds(text):
-    a, _, b = text.partition("-")
-    try:
-        lo, hi = int(a), int(b or a)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give seeds as FIRST-LAST, e.g. 1-50") from None
-    if hi < lo:
-        raise argparse.ArgumentTypeError(f"{text!r}: the last seed is before the first")
-    return list(range(lo, hi + 1))
+from seeds import seed_range  # noqa: E402 (tools/seeds.py, beside this script)
 
 
 def main(argv=None):
@@ -44,7 +35,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", default=",".join(ablation.CASES))
     p.add_argument("--ablations", default=",".join(ablation.ABLATIONS))
-    p.add_argument("--seeds", type=_seeds, default=list(range(1, 51)))
+    p.add_argument("--seeds", type=seed_range, default=list(range(1, 51)))
     p.add_argument("--work", default=str(ROOT / "_build" / "consistency"), help="folder of the jobs' draws (kept)")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", default=None, help="folder of the three CSV files (default data/results)")

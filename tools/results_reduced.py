@@ -28,22 +28,13 @@ import sys
 import time
 from pathlib import Path
 
-
-def _seeds(text):
-    a, _, b = text.partition("-")
-    try:
-        lo, hi = int(a), int(b or a)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give seeds as FIRST-LAST, e.g. 1-20") from None
-    if hi < lo:
-        raise argparse.ArgumentTypeError(f"{text!r}: the last seed is before the first")
-    return list(range(lo, hi + 1))
+from seeds import seed_range  # tools/seeds.py, beside this script
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", default="case1,case2,case3,case4,case5")
-    p.add_argument("--seeds", type=_seeds, default=list(range(1, 21)))
+    p.add_argument("--seeds", type=seed_range, default=list(range(1, 21)))
     p.add_argument("--filters", default="ukf,ukf-reduced")
     p.add_argument("--work", default="_build/results_reduced", help="folder of the Monte Carlo jobs (kept)")
     p.add_argument("--workers", type=int, default=1)
@@ -79,11 +70,11 @@ def main(argv=None):
             times.update({(case, f): done[f"{case}|{f}"] for f in filters})
         print("filter times (s):", times, flush=True)
     seeds = {case: args.seeds for case in cases}
-    for item in args.case_seeds:
+    for item in args.caseseed_range:
         case, _, text = item.partition("=")
         if case not in seeds:
             p.error(f"--case-seeds: {case!r} is not one of --cases")
-        seeds[case] = _seeds(text)
+        seeds[case] = seed_range(text)
     draws, epochs = reduced.comparison_draws(cases, filters, seeds, args.work, workers=args.workers)
     table = reduced.comparison_table(draws, epochs, times)
     prov = {"made by": "tools/results_reduced.py", "package version": __version__,
