@@ -517,7 +517,11 @@ def diagram_well_types(kop_tvd=(300.0, 300.0, 1200.0), target_tvd=2000.0, reach=
     handles, names = axs[1].get_legend_handles_labels()
     uniq = dict(zip(names, handles))
     fig.legend(uniq.values(), uniq.keys(), fontsize=8, loc="lower center", ncol=len(uniq))
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    # the design's figures are said once, here, from the arguments (the caption names none)
+    fig.suptitle(f"one target {reach:.0f} m away at TVD {target_tvd:.0f} m; Types 1 and 2 build (and drop) at "
+                 f"{dls_deg:g}°/30 m; Type 2 drops to {final_inclination_deg:g}° (EOD at TVD {drop_end_tvd:.0f} m)",
+                 fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 0.97))
     for ax, pts, avoid in drawn:
         label_points(ax, np.column_stack([pts.North, pts.TVD]), list(pts.index), avoid)
     fig.mwd_plans = plans

@@ -157,6 +157,21 @@ def test_no_errors_or_tracebacks(nb):
     assert not bad, f"{nb.name}: code cells with errors: {bad}"
 
 
+@pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
+def test_kernel_stayed_within_the_memory_budget(nb):
+    """The peak resident memory of each notebook's kernel, as tools/execute_notebooks.py measured it."""
+    import importlib.util
+
+    _executed(nb)
+    spec = importlib.util.spec_from_file_location("execute_notebooks", ROOT / "tools" / "execute_notebooks.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    peaks = json.loads((Path(EXECUTED) / "kernel_peaks.json").read_text(encoding="utf-8"))
+    peak = peaks[nb.relative_to(ROOT).as_posix()]
+    assert 0 < peak <= tool.KERNEL_BUDGET_MB, f"{nb.name}: its kernel peaked at {peak:,.0f} MiB, " \
+        f"over the book's {tool.KERNEL_BUDGET_MB:,} MiB"
+
+
 def test_the_built_book_loads_mathjax_from_itself():
     """Every page that typesets math loads MathJax from the build (it reads offline), none from the network."""
     if not EXECUTED:

@@ -20,13 +20,21 @@ workers finish together. A notebook that fails stops the script with its traceba
 status 1, and leaves no cache behind (the build would then execute and report
 it itself).
 
+Each notebook runs in a worker process of its own (``max_tasks_per_child=1``),
+so the peak resident memory of its kernel, the worker's only child, is known:
+the script prints it beside the seconds and writes every notebook's peak to
+``_build/executed/kernel_peaks.json``, which ``tests/test_notebooks.py`` holds
+to the book's memory budget (:data:`KERNEL_BUDGET_MB`).
+
 Usage: ``python tools/execute_notebooks.py [--jobs N] [--root .] [--record]``
 """
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
+import resource
 import shutil
 import sys
 import time
@@ -43,6 +51,9 @@ CACHE = Path("_build") / ".jupyter_cache"
 EXECUTED = Path("_build") / "executed"
 RUNS = Path("_build") / "runs"
 SECONDS = Path("tools") / "notebook_seconds.json"
+PEAKS = EXECUTED / "kernel_peaks.json"
+#: the most memory (MiB, resident) a notebook's kernel may take: a reader's 8 GB laptop builds the book
+KERNEL_BUDGET_MB = 2048
 
 
 def toc_notebooks(root: Path) -> list[Path]:
@@ -74,10 +85,16 @@ def longest_first(notebooks: list[Path], root: Path) -> list[Path]:
     return sorted(notebooks, key=known, reverse=True)
 
 
-def _execute(path: str, timeout: int) -> tuple[str, str, float, str | None]:
+def _execute(path: str, timeout: int) -> tuple[str, str, float, float, str | None]:
+    """Execute one notebook; also returns its kernel's peak resident memory (MiB).
+
+    The worker runs this once (a fresh process per notebook), so the largest
+    child it waited for is this notebook's kernel (Linux reports KiB).
+    """
     nb = nbformat.read(path, as_version=4)
     result = single_nb_execution(nb, cwd=str(Path(path).parent), timeout=timeout, allow_errors=False)
-    return path, nbformat.writes(nb), result.time, result.exc_string if result.err is not None else None
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return path, nbformat.writes(nb), result.time, peak_mb, result.exc_string if result.err is not None else None
 
 
 def main(argv=None) -> int:
@@ -102,10 +119,12 @@ def main(argv=None) -> int:
     order = longest_first(notebooks, root)
     start = time.perf_counter()
     executed = {}
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+    # a fresh worker per notebook (spawned: max_tasks_per_child refuses fork), for each kernel's own peak
+    with ProcessPoolExecutor(max_workers=args.jobs, max_tasks_per_child=1,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(_execute, str(p), timeout) for p in order]
         for future in as_completed(futures):
-            path, text, seconds, error = future.result()
+            path, text, seconds, peak_mb, error = future.result()
             name = Path(path).relative_to(root)
             if error is not None:
                 for other in futures:
@@ -113,11 +132,11 @@ def main(argv=None) -> int:
                 print(f"execute_notebooks: {name} failed:\n{error}", file=sys.stderr)
                 shutil.rmtree(cache_dir, ignore_errors=True)
                 return 1
-            print(f"executed {name} in {seconds:.1f} s", flush=True)
-            executed[path] = (text, seconds)
+            print(f"executed {name} in {seconds:.1f} s, kernel peak {peak_mb:,.0f} MiB", flush=True)
+            executed[path] = (text, seconds, peak_mb)
     cache = get_cache(str(cache_dir))
     for path in map(str, notebooks):
-        text, seconds = executed[path]
+        text, seconds, _ = executed[path]
         copy = root / EXECUTED / Path(path).relative_to(root)
         copy.parent.mkdir(parents=True, exist_ok=True)
         copy.write_text(text, encoding="utf-8")
@@ -125,8 +144,11 @@ def main(argv=None) -> int:
         cache.cache_notebook_bundle(
             CacheBundleIn(nbformat.reads(text, as_version=4), path, data={"execution_seconds": seconds}),
             check_validity=False, overwrite=True)
+    peaks = {Path(p).relative_to(root).as_posix(): round(executed[p][2], 1) for p in map(str, notebooks)}
+    (root / PEAKS).write_text(json.dumps(peaks, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"{len(notebooks)} notebooks executed on {args.jobs} processes in "
-          f"{time.perf_counter() - start:.0f} s", flush=True)
+          f"{time.perf_counter() - start:.0f} s; largest kernel {max(peaks.values()):,.0f} MiB "
+          f"({max(peaks, key=peaks.get)})", flush=True)
     if args.record:
         seconds = {Path(p).relative_to(root).as_posix(): round(executed[p][1], 1) for p in map(str, notebooks)}
         (root / SECONDS).write_text(json.dumps(seconds, indent=1, sort_keys=True) + "\n", encoding="utf-8")
