@@ -17,7 +17,7 @@ EXEC   := $(BIN)/python tools/execute_notebooks.py --jobs $(JOBS)
 export PATH := $(BIN):$(PATH)
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: setup book test unit notebooks benchmarks layout results clean
+.PHONY: setup warm book test unit notebooks benchmarks layout results clean
 
 # requirements.txt is installed by uv (itself from PyPI, through pip): it fetches and unpacks in
 # parallel, 17 s against pip's 49 s for the same package versions on this 2-core machine. Then pip
@@ -35,19 +35,31 @@ $(STAMP): requirements.txt pyproject.toml
 
 setup: $(STAMP)
 
-book: setup
+# on a cold numba cache, the main kernels compiled once, two processes at once (tests/warm_kernels.py), so
+# that the test workers and the notebooks' kernels load them instead of each compiling them again
+warm: setup
+	$(BIN)/python tests/warm_kernels.py --if-cold
+
+book: warm
 	$(EXEC)
 	$(JB)
 
 # unit tests on $(JOBS) workers; tests/test_install.py's wheel test (marked slow) is among them
-unit: setup
+unit: warm
 	$(BIN)/python -m pytest -n $(JOBS) --durations=5 tests
 
-# the book build's executed notebooks: every cell ran, in order, without errors
-notebooks: book
-	MWD_EXECUTED_NOTEBOOKS=_build/executed $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
+# the book build's executed notebooks: every cell ran, in order, without errors, within its memory
+NBCHECK := MWD_EXECUTED_NOTEBOOKS=_build/executed $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
 
-test: unit notebooks
+notebooks: book
+	$(NBCHECK)
+
+# the unit tests and the book side by side, $(JOBS) processes each, so that neither's single-process
+# stretches (the build, the last long tests) leave a core idle; each one's output is printed when it
+# ends (--output-sync); then the checks of the executed notebooks
+test: warm
+	$(MAKE) --no-print-directory -j 2 --output-sync=target unit book
+	$(NBCHECK)
 
 # the built book in headless Chromium at 1,280 px with the network refused: every equation typeset,
 # no table or equation wider than the text column (needs Chromium: Debian's package chromium)

@@ -34,26 +34,18 @@ def pytest_sessionstart(session):
     Without this every test worker compiles the EKF loop and the UKF's
     kernels for itself (about a minute of one core each). Runs in the main
     process only (not in pytest-xdist's workers) and does nothing on a warm
-    cache; if a warm-up fails, the tests compile what they need as before
-    (and report the failure themselves).
+    cache (``make test`` warms it before the tests and the book start,
+    :func:`warm_kernels.warm_if_cold`).
     """
-    import subprocess
+    if hasattr(session.config, "workerinput"):
+        return
     import sys
     from pathlib import Path
 
-    if hasattr(session.config, "workerinput"):
-        return
-    from mwd._kernels import cache_is_cold
+    sys.path.insert(0, str(Path(__file__).parent))
+    import warm_kernels
 
-    if not cache_is_cold():
-        return
-    here = Path(__file__).parent
-    code = (f"import sys; sys.path[:0] = [{str(Path(mwd.__file__).parents[1])!r}, {str(here)!r}]; "
-            "import warm_kernels; warm_kernels.main(sys.argv[1:])")
-    procs = [subprocess.Popen([sys.executable, "-c", code, *names]) for names in (["ekf"], ["ukf", "ukf-reduced"])]
-    codes = [p.wait() for p in procs]
-    if codes != [0, 0]:
-        sys.stderr.write(f"tests/warm_kernels.py: status {codes}; the tests compile the kernels themselves\n")
+    warm_kernels.warm_if_cold()
 
 
 @pytest.fixture(scope="session")

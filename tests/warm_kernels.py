@@ -1,16 +1,23 @@
-"""Compile the package's main numba kernels into its cache before the test workers start.
+"""Compile the package's main numba kernels into its cache before the test workers and notebooks start.
 
 ``python tests/warm_kernels.py FILTER ...`` runs a 250 m well (the
 ``short_scenario`` of conftest) with each filter named, which compiles the
 kernels that run uses (numba writes them to its cache beside the sources).
-conftest starts two of these at once on a cold cache, one per core, so that
-the test workers load the kernels instead of each compiling them again:
-the EKF loop alone takes most of a minute to compile.
+``python tests/warm_kernels.py --if-cold`` (:func:`warm_if_cold`; the
+Makefile's ``warm``, and conftest before the test workers start) does nothing
+on a warm cache and on a cold one starts two of these at once, one per core,
+so that the test workers and the book's kernels load the kernels instead of
+each compiling them again: the EKF loop alone takes most of a minute to
+compile.
 """
 
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+#: the filters each warm-up process runs: two processes, one per core
+GROUPS = (("ekf",), ("ukf", "ukf-reduced"))
 
 # the short well of conftest.short_scenario (a 250 m build-and-hold well at 0.2 m/s, the Table 5-1 unit)
 PLAN = ("name: short\ntype: build-hold\nunits: m\nsurface_lat: 51.2123\nsurface_lon: -114.0248\n"
@@ -40,5 +47,30 @@ def main(filters):
             scenarios.run(scn, name, smooth=name == "ekf")
 
 
+def warm_if_cold() -> bool:
+    """On a cold numba cache, compile the main kernels in two processes at once; True if they ran.
+
+    Does nothing on a warm cache. A failed warm-up is reported on stderr and
+    not raised: whatever runs next compiles what it needs itself (and reports
+    its own failure).
+    """
+    here = Path(__file__).resolve().parent
+    sys.path.insert(0, str(here.parent))
+    from mwd._kernels import cache_is_cold
+
+    if not cache_is_cold():
+        return False
+    code = (f"import sys; sys.path[:0] = [{str(here.parent)!r}, {str(here)!r}]; "
+            "import warm_kernels; warm_kernels.main(sys.argv[1:])")
+    procs = [subprocess.Popen([sys.executable, "-c", code, *names]) for names in GROUPS]
+    codes = [p.wait() for p in procs]
+    if any(codes):
+        sys.stderr.write(f"tests/warm_kernels.py: status {codes}; the kernels compile where they are first used\n")
+    return True
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:] == ["--if-cold"]:
+        warm_if_cold()
+    else:
+        main(sys.argv[1:])
