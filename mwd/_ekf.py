@@ -24,7 +24,7 @@ from numba import njit
 from ._kernels.filters import boxplus_kernel
 from ._kernels.filters import cholesky as _cholesky
 from ._kernels.filters import error_transition
-from ._kernels.strapdown import _propagate_state
+from ._kernels.strapdown import propagate_batch_serial
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, stack_epoch
 
@@ -104,7 +104,8 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             pdv[:] = 0.0
         T = dt * (k - k_prev)
         q_start = q[0].copy()
-        _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
+        # the one state, by the UKF's own compiled propagation (numba compiles the mechanization once for both)
+        propagate_batch_serial(q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
         Phi = error_transition(q_start, q[0], mid, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
         if aug:
             Phi_aug[:NX, :NX] = Phi
@@ -139,7 +140,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
         if nu_ > 0:
             qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], jac_deltas)
             for i in range(2 * NX + 1):
-                r = 0
+                r = np.int64(0)  # not the literal 0, for which numba would compile compiled_model once more
                 for u in range(nu_):
                     c = kinds[u]
                     compiled_model(c, qX[i], vX[i], pX[i], tab_aux[j, c], r0, Cen, Z[i], r, nrow[u], C, tmp)
@@ -182,9 +183,9 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             mk = 0
             for u in range(nu_):
                 nr = nrow[u]
-                Sk = S[r:r + nr, r:r + nr].copy()
                 vk = nu[r:r + nr].copy()
-                nis_u = vk @ np.linalg.solve(Sk, vk)
+                # as np.linalg.solve(Sk, vk), with the argument layouts of the gain's solves: one compiled solve
+                nis_u = vk @ np.linalg.solve(S[r:r + nr, r:r + nr], vk.reshape(1, nr).T)[:, 0].copy()
                 out_nis[j, kinds[u]] = nis_u
                 if nis_u > gate[kinds[u]] and in_a_row[kinds[u]] < max_consecutive:
                     out_rej[j, kinds[u]] = True
@@ -229,7 +230,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                         KR[a, b] *= Rk[b]
                 P[:, :] = IKH @ P @ IKH.T + KR @ K.T
                 P[:, :] = 0.5 * (P + P.T)
-                if not _cholesky(P, LP):
+                if not _cholesky(P, LP[:N, :N]):  # the layout of the other call: one compiled cholesky
                     return j, 1
         out_q[j] = q[0]
         out_v[j] = v[0]

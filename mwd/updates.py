@@ -505,7 +505,7 @@ def stack_epoch(j, q, avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, ki
     angle flags into ``ang``; the kind codes and rows of each into ``kinds`` and ``nrow``; ``counts`` (K,)
     counts them. Returns ``(updates, rows)`` stacked."""
     nu_ = 0
-    m = 0
+    m = np.int64(0)  # not the literal 0, for which numba would compile compiled_noise once more
     for u in range(rows.shape[0]):
         if avail[j, u]:
             nr = rows[u]
@@ -528,7 +528,7 @@ def compiled_model_batch(code, q, v, pos, aux, r0, Cen, nr):
     C = np.empty((3, 3))
     tmp = np.empty(3)
     for i in range(m):
-        compiled_model(code, q[i], v[i], pos[i], aux, r0, Cen, out[i], 0, nr, C, tmp)
+        compiled_model(code, q[i], v[i], pos[i], aux, r0, Cen, out[i], np.int64(0), nr, C, tmp)
     return out
 
 
@@ -537,7 +537,7 @@ def compiled_noise_one(code, q, r_tab, aux, nr):
     """:func:`compiled_noise` at one attitude ``q`` (4,): (nr,)."""
     out = np.empty(nr)
     C = np.empty((3, 3))
-    compiled_noise(code, q, r_tab, aux, nr, out, 0, C)
+    compiled_noise(code, q, r_tab, aux, nr, out, np.int64(0), C)
     return out
 
 

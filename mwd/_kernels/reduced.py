@@ -27,7 +27,7 @@ from ..updates import compiled_model, stack_epoch
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity
 from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, slow_couplings
-from .strapdown import _propagate_state
+from .strapdown import propagate_batch_serial
 from .units import wrap_pi as _wrap
 
 PREINTEGRATED = 0
@@ -281,7 +281,8 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
                 return j, 0
             dV, dP, JR, JVg, JPg, JPa = preintegrate(bg[0], ba[0], dtheta[k_prev:k], dv[k_prev:k], dt, pdth[0])
         # ---- the mean through the mechanization
-        _propagate_state(0, q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
+        # the one state, by the UKF's own compiled propagation (numba compiles the mechanization once for both)
+        propagate_batch_serial(q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
         if mode == PREINTEGRATED:
             propagate_deviations(D, q_start, dV, dP, JR, JVg, JPg, JPa, Fs, T, Dn)
             qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], Dn)
@@ -306,7 +307,7 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
                 return j, 1
             qX, vX, pX, bgX, baX = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], D)
             for i in range(ns):
-                rr = 0
+                rr = np.int64(0)  # not the literal 0, for which numba would compile compiled_model once more
                 for u in range(nu_):
                     c = kinds[u]
                     compiled_model(c, qX[i], vX[i], pX[i], tab_aux[j, c], r0, Cen, Z[i], rr, nrow[u], C, tmp)
@@ -317,9 +318,10 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
             rr = 0
             for u in range(nu_):
                 nr = nrow[u]
-                Sk = Pzz[rr:rr + nr, rr:rr + nr].copy()
                 vk = nu[rr:rr + nr].copy()
-                out_nis[j, kinds[u]] = vk @ np.linalg.solve(Sk, vk)
+                # as np.linalg.solve(Sk, vk), with the argument layouts of the gain's solves: one compiled solve
+                x = np.linalg.solve(Pzz[rr:rr + nr, rr:rr + nr], vk.reshape(1, nr).T)[:, 0].copy()
+                out_nis[j, kinds[u]] = vk @ x
                 rr += nr
             qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx.reshape(1, N))
             q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
