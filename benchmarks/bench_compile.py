@@ -7,7 +7,10 @@ to numba's ``numba:compile`` events and runs ``python -m mwd simulate case1
 compiled kernel with its argument types, the seconds (wall and CPU of the
 process) spent compiling it, its own share (without the kernels it compiled
 inside it, which numba does when one kernel calls another), and the totals:
-the whole command, the compiling and the rest.
+the whole command, the compiling and the rest; last, the package's kernels
+that were compiled for more than one signature (each signature is compiled
+anew: the same kernel called with another array layout, or with a literal
+where a variable is passed elsewhere, costs its whole compile again).
 
 Goal: a cold first run under 20 s. Run (``PYTHONPATH=.`` for a working copy
 that is not the installed one):
@@ -82,6 +85,15 @@ def main():
         nest = "  (inside another)" if x["nested"] else ""
         args_ = x["args"] if len(x["args"]) < 90 else x["args"][:87] + "..."
         print(f"{x['kernel']:58s} {x['cpu']:6.2f} {x['own_cpu']:6.2f}  {args_}{nest}")
+    # a kernel of the package compiled for more than one signature: each compile is paid again
+    seen = {}
+    for x in recs:
+        if x["kernel"].startswith("mwd."):
+            seen.setdefault(x["kernel"], []).append(x)
+    twice = {k: v for k, v in seen.items() if len(v) > 1}
+    print(f"kernels of the package compiled for more than one signature: {len(twice) or 'none'}")
+    for k, v in twice.items():
+        print(f"  {k}: " + "; ".join(f"{x['cpu']:.2f} s {x['args']}" for x in v))
 
 
 if __name__ == "__main__":
