@@ -63,12 +63,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _ekf, attitude, earth, survey_mode
-from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, tool_angles_batch
+from ._kernels.filters import boxminus_kernel, boxplus_kernel, dcm_batch, sigma_mean, sigma_points
+from ._kernels.filters import tool_angles_batch
 from .aiding import Measurements
 from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
-from .updates import KIND_NAMES, MAX_ROWS, N_KINDS, md_state_table, origin_frame, tabulate, updates_at
+from .updates import KIND_NAMES, MAX_ROWS, N_KINDS, compiled_images, md_state_table, origin_frame, stacked_at
+from .updates import tabulate, updates_at
 
 #: names of the 15 error states, in order
 STATE_NAMES = ("pos_e", "pos_n", "pos_u", "vel_e", "vel_n", "vel_u", "att_e", "att_n", "att_u",
@@ -263,12 +265,59 @@ class Estimates:
         return self.aug[:, i], self.aug_sigma[:, i]
 
 
+def _lapack_gufuncs():
+    """NumPy's LAPACK gufuncs, which ``np.linalg.cholesky`` and ``np.linalg.solve`` call (NumPy 2), or None."""
+    try:
+        from numpy.linalg import _umath_linalg
+    except ImportError:
+        return None
+    ok = int(np.__version__.split(".")[0]) >= 2 and all(hasattr(_umath_linalg, f)
+                                                           for f in ("cholesky_lo", "solve", "solve1"))
+    return _umath_linalg if ok else None
+
+
+_LAPACK = _lapack_gufuncs()
+
+
+def _raise_singular(err, flag):
+    raise np.linalg.LinAlgError("Singular matrix")
+
+
+def _raise_not_pd(err, flag):
+    raise np.linalg.LinAlgError("Matrix is not positive definite")
+
+
+def _solve(a, b):
+    """``np.linalg.solve(a, b)`` of float64 arrays ``a`` (m, m) and ``b`` (m,) or (m, k): NumPy's own LAPACK call
+    (its gufunc, under the floating-point error state ``np.linalg.solve`` sets) without the wrapper's checks
+    of types and shapes, which cost more than the solve at these sizes."""
+    if _LAPACK is None:
+        return np.linalg.solve(a, b)
+    with np.errstate(call=_raise_singular, invalid="call", over="ignore", divide="ignore", under="ignore"):
+        return (_LAPACK.solve1 if b.ndim == 1 else _LAPACK.solve)(a, b, signature="dd->d")
+
+
+def _cholesky(P):
+    """NumPy's lower Cholesky factor of ``P`` (float64, (n, n)), None where LAPACK finds it not positive definite
+    (``np.linalg.cholesky``'s own LAPACK call, as in :func:`_solve`)."""
+    try:
+        if _LAPACK is None:
+            return np.linalg.cholesky(P)
+        with np.errstate(call=_raise_not_pd, invalid="call", over="ignore", divide="ignore", under="ignore"):
+            return _LAPACK.cholesky_lo(P, signature="d->d")
+    except np.linalg.LinAlgError:
+        return None
+
+
+def _sigma_scale(n, alpha, kappa):
+    """``n + lambda`` of Merwe's scaled sigma points, ``lambda = alpha^2 (n + kappa) - n``."""
+    lambda_ = alpha**2 * (n + kappa) - n
+    return lambda_ + n
+
+
 def _chol(P, t, what):
     # LAPACK passes NaN through without complaint: a covariance with NaN is not positive definite either
-    try:
-        L = np.linalg.cholesky(P)
-    except np.linalg.LinAlgError:
-        L = None
+    L = _cholesky(P)
     if L is None or not np.all(np.isfinite(L)):
         raise FilterDivergence(f"covariance not positive definite at t = {t:.2f} s after {what}") from None
     return L
@@ -437,16 +486,37 @@ class UKF(_Augmented):
         self.last = "initialisation"
         self.innovation = None
         self.aug = Augmentation()
+        self._q_cfg, self._q_cache = None, {}
 
     def augment(self, names, sigma, tau):
         super().augment(names, sigma, tau)
         self.Wm, self.Wc = merwe_weights(N_STATES + len(self.aug), self.cfg.alpha, self.cfg.beta, self.cfg.kappa)
 
     def _sigma(self):
-        d = sigma_deviations(self.P, self.cfg.alpha, self.cfg.kappa, self.t, self.last)
-        return d, boxplus(self.x, d)
+        # sigma_deviations and boxplus in one compiled pass (the same arithmetic)
+        x, P = self.x, self.P
+        L = _cholesky(_sigma_scale(P.shape[0], self.cfg.alpha, self.cfg.kappa) * P)
+        ok, d, q, v, pos, bg, ba = (False,) * 7 if L is None else sigma_points(x.q[0], x.v[0], x.pos[0], x.bg[0],
+                                                                                  x.ba[0], L)
+        if not ok:
+            raise FilterDivergence(f"covariance not positive definite at t = {self.t:.2f} s after {self.last}")
+        return d, NavStates(q, v, pos, bg, ba)
+
+    def _Q(self, T):
+        """``cfg.Q(T)``, computed once per cycle length."""
+        if self._q_cfg is not self.cfg:
+            self._q_cfg, self._q_cache = self.cfg, {}
+        Q = self._q_cache.get(T)
+        if Q is None:
+            Q = self._q_cache[T] = self.cfg.Q(T)
+        return Q
 
     def _mean_cov(self, X, aug=None):
+        if aug is None:  # the [-], mean and [+] of the branch below, the [+] and [-] around the mean compiled
+            d0 = boxminus_kernel(X.q, X.v, X.pos, X.bg, X.ba, X.q[0], X.v[0], X.pos[0], X.bg[0], X.ba[0])
+            mean_d = self.Wm @ d0
+            xq, xv, xpos, xbg, xba, r, rw = sigma_mean(X.q, X.v, X.pos, X.bg, X.ba, mean_d[None, :], self.Wc)
+            return NavStates(xq, xv, xpos, xbg, xba), r, rw.T @ r
         d0 = boxminus(X, X.take(0))
         if aug is not None:
             d0 = np.column_stack([d0, aug - aug[0]])
@@ -462,8 +532,10 @@ class UKF(_Augmented):
         """Propagate over the increments; ``reset`` (A,) bool: the augmented states that start anew here."""
         d, X = self._sigma()
         m = len(X)
-        pth = np.tile(pdth, (m, 1))
-        pv = np.tile(pdv, (m, 1))
+        pth = np.empty((m, 3))
+        pth[:] = pdth
+        pv = np.empty((m, 3))
+        pv[:] = pdv
         propagate_batch(X.q, X.v, X.pos, pth, pv, dtheta, dv, dt, X.bg, X.ba)
         T = dt * dtheta.shape[0]
         if not len(self.aug):
@@ -474,9 +546,9 @@ class UKF(_Augmented):
         if self.keep_link:
             self.link = cross_covariance(d, r, self.Wc)
         if not len(self.aug):
-            self.P = P + self.cfg.Q(T)
+            self.P = P + self._Q(T)
         else:
-            self.P = P + self.aug.noise(self.cfg.Q(T), a)
+            self.P = P + self.aug.noise(self._Q(T), a)
         self.P = 0.5 * (self.P + self.P.T)
         self.t = t
         self.last = "prediction"
@@ -509,9 +581,13 @@ class UKF(_Augmented):
         if not ups:
             return
         z, R, h, ang, name = _stack(ups)
+        self.update_stacked(z, R, h, ang, name, t, None if aug_rows is None else _aug_rows(aug_rows))
+
+    def update_stacked(self, z, R, h, ang, name, t, G=None):
+        """Apply one stacked measurement: ``z`` (m,), ``R`` (m, m), the model ``h(X) -> (2n+1, m)``, the angle
+        rows ``ang`` (m,) bool, the name of the stack and ``G`` (m, A) its sensitivities to the augmented states."""
         self.last = name
         d, X = self._sigma()
-        G = None if aug_rows is None else _aug_rows(aug_rows)
         dx, self.P, nu, Pzz = unscented_update(self.P, d, self._images(h, d, X, G), self.Wm, self.Wc, z, R, ang,
                                                t, name, innovation=True)
         self.innovation = (nu, Pzz)
@@ -538,17 +614,21 @@ def unscented_update(P, d, Z, Wm, Wc, z, R, angles=None, t=0.0, name="update", i
     (then ``nu``, ``Pzz`` with ``innovation``).
     """
     ang = np.zeros(z.size, bool) if angles is None else np.asarray(angles, bool)
+    any_ang = ang.any()
     zbar = Wm @ Z
-    if ang.any():  # angles: mean of residuals about the first sigma point
+    if any_ang:  # angles: mean of residuals about the first sigma point
         zbar[ang] = Z[0, ang] + Wm @ wrap_pi(Z[:, ang] - Z[0, ang])
     dz = Z - zbar
-    dz[:, ang] = wrap_pi(dz[:, ang])
-    Pzz = (dz * Wc[:, None]).T @ dz + R
-    Pxz = (d * Wc[:, None]).T @ dz
+    if any_ang:
+        dz[:, ang] = wrap_pi(dz[:, ang])
+    Wc_col = Wc[:, None]
+    Pzz = (dz * Wc_col).T @ dz + R
+    Pxz = (d * Wc_col).T @ dz
     nu = z - zbar
-    nu[ang] = wrap_pi(nu[ang])
+    if any_ang:
+        nu[ang] = wrap_pi(nu[ang])
     Lz = _chol(Pzz, t, name)
-    K = np.linalg.solve(Lz.T, np.linalg.solve(Lz, Pxz.T)).T
+    K = _solve(Lz.T, _solve(Lz, Pxz.T)).T
     Pn = P - K @ Pzz @ K.T
     if innovation:
         return K @ nu, 0.5 * (Pn + Pn.T), nu, Pzz
@@ -689,7 +769,7 @@ def kind_nis(nu, S, sizes):
     i = 0
     for m in sizes:
         v = nu[i:i + m]
-        out.append(float(v @ np.linalg.solve(S[i:i + m, i:i + m], v)))
+        out.append(float(v @ _solve(S[i:i + m, i:i + m], v)))
         i += m
     return out
 
@@ -756,6 +836,8 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     counts = {}
     chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
     cuts = set() if chain is None else set(chain.cuts(epochs))
+    stacked = isinstance(filt, UKF) and gate is None
+    r0, Cen = origin_frame(origin) if stacked else (None, None)
     for i, j in enumerate(epochs):
         if i in cuts:
             chain.before(i, epochs, filt.x.q[0], table)
@@ -778,6 +860,24 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
             mom.P_pred[i], mom.link[i] = filt.P, filt.link
             if n_aug:
                 mom.aug_pred[i] = filt.aug.x
+        if stacked:  # the UKF without the gate: the epoch's updates stacked straight from the table
+            codes, rows, z, rd, ang = stacked_at(table, i, filt.x)
+            if codes.size:
+                names = [KIND_NAMES[c] for c in codes]
+                G = _aug_rows([aug_g[i, c, :nr] for c, nr in zip(codes, rows)]) if n_aug else None
+                filt.update_stacked(z, np.diag(rd), _images_fn(codes, rows, table.aux[i], r0, Cen, z.size), ang,
+                                    "+".join(names), meas.t[j], G)
+                for c, name, v in zip(codes, names, kind_nis(*filt.innovation, rows)):
+                    counts[name] = counts.get(name, 0) + 1
+                    out_nis[i, c] = v
+            if n_aug:
+                out_aug[i, :n_aug] = filt.aug.x
+                out_aug[i, n_aug:] = np.sqrt(np.diag(filt.P)[N_STATES:])
+            _record(filt, i, out_q, out_v, out_p, out_bg, out_ba, out_s, out_cov)
+            k_prev = k
+            if progress is not None:
+                progress(i + 1, n)
+            continue
         ups = updates_at(table, i, filt.x, origin)
         aug_rows = (lambda us: [aug_g[i, KIND_NAMES.index(u.name), :u.z.size] for u in us]) if n_aug else None
         if gate is not None and ups:
@@ -804,16 +904,27 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
         if ups:
             for u, v in zip(ups, kind_nis(*filt.innovation, [u.z.size for u in ups])):
                 out_nis[i, KIND_NAMES.index(u.name)] = v
-        if full_cov:
-            out_cov[i] = filt.P
-        x = filt.x
-        out_q[i], out_v[i], out_p[i], out_bg[i], out_ba[i] = x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
-        out_s[i] = np.sqrt(np.diag(filt.P)[:N_STATES])
+        _record(filt, i, out_q, out_v, out_p, out_bg, out_ba, out_s, out_cov)
         k_prev = k
         if progress is not None:
             progress(i + 1, n)
     return Estimates(meas.t[epochs], out_q, out_v, out_p, out_bg, out_ba, out_s, [counts], out_nis, out_cov,
                      rejected=out_rej, moments=mom, **(_aug_out(filt.aug.names, out_aug) if n_aug else {}))
+
+
+def _record(filt, i, out_q, out_v, out_p, out_bg, out_ba, out_s, out_cov):
+    """Write the estimate and standard deviations after epoch ``i`` (and the covariance, when kept)."""
+    if out_cov is not None:
+        out_cov[i] = filt.P
+    x = filt.x
+    out_q[i], out_v[i], out_p[i], out_bg[i], out_ba[i] = x.q[0], x.v[0], x.pos[0], x.bg[0], x.ba[0]
+    out_s[i] = np.sqrt(np.diag(filt.P)[:N_STATES])
+
+
+def _images_fn(codes, rows, aux, r0, Cen, m):
+    """The stacked model ``h(X) -> (s, m)`` of the kinds ``codes`` at one epoch (parameters ``aux`` (K, N_AUX)),
+    compiled (:func:`mwd.updates.compiled_images`)."""
+    return lambda X: compiled_images(codes, rows, aux, X.q, X.v, X.pos, r0, Cen, m)
 
 
 def _aug_setup(filt, meas):
@@ -986,8 +1097,7 @@ def sigma_deviations(P, alpha, kappa, t=0.0, what="sigma points"):
     """
     P = np.asarray(P, dtype=float)
     n = P.shape[0]
-    lambda_ = alpha**2 * (n + kappa) - n
-    U = _chol((lambda_ + n) * P, t, what).T
+    U = _chol(_sigma_scale(n, alpha, kappa) * P, t, what).T
     d = np.empty((2 * n + 1, n))
     d[0] = 0.0
     d[1:n + 1] = U

@@ -76,7 +76,7 @@ from ._kernels.filters import tool_angles as _inc_azi_tf
 from ._kernels.survey import dogleg as _dogleg
 from ._kernels.survey import ratio_factor as _ratio_factor
 from ._kernels.units import wrap_2pi as _wrap_2pi
-from .aiding import Measurements, mcm_position_sigma
+from .aiding import Measurements
 from .kinematics import DRILLING
 from .survey import direction_nev, dogleg, ratio_factor
 from .units import wrap_2pi
@@ -245,13 +245,26 @@ def _cupt_model(X, aux, origin, rows):
 
 
 def _cupt_noise(x, r, aux):
-    # the MCM's standard deviation (§5.2.5) at the estimate's own inclination and azimuth
-    inc1, azi1 = aux[0], aux[1]
-    inc, azi, _ = tool_angles_batch(x.q)
-    inc2, azi2 = float(inc[0]), float(azi[0])
-    beta = np.asarray(dogleg(inc1, azi1, inc2, azi2))
-    sig = mcm_position_sigma(inc1, azi1, inc2, azi2, beta, aux[6], aux[7])
-    return np.sqrt(sig**2 + r) ** 2
+    # the MCM's standard deviation (§5.2.5) at the estimate's own inclination and azimuth:
+    # mcm_position_sigma at (aux[0], aux[1]) and the estimate's angles, then sqrt(sig^2 + r)^2, compiled
+    return _cupt_noise_one(x.q[0], r, aux, aux[7] ** 2)
+
+
+@njit(cache=True)
+def _cupt_noise_one(q, r, aux, floor2):
+    """:func:`_cupt_noise` at one attitude ``q`` (4,), operation for operation as NumPy computes
+    :func:`mwd.aiding.mcm_position_sigma` and ``sqrt(sig^2 + r)^2`` (``floor2``: the floor squared)."""
+    C = np.empty((3, 3))
+    inc1, azi1, md_sigma = aux[0], aux[1], aux[6]
+    inc2, azi2, _ = _inc_azi_tf(q, C)
+    rf = 0.5 * _ratio_factor(_dogleg(inc1, azi1, inc2, azi2))
+    t1 = (math.sin(inc1) * math.cos(azi1), math.sin(inc1) * math.sin(azi1), math.cos(inc1))
+    t2 = (math.sin(inc2) * math.cos(azi2), math.sin(inc2) * math.sin(azi2), math.cos(inc2))
+    out = np.empty(r.shape[0])
+    for a in range(r.shape[0]):
+        sig = math.sqrt((rf * (t1[a] + t2[a]) * md_sigma) ** 2 + floor2)
+        out[a] = math.sqrt(sig ** 2 + r[a]) ** 2
+    return out
 
 
 @njit(cache=True, inline="always")
@@ -541,6 +554,23 @@ def compiled_noise_one(code, q, r_tab, aux, nr):
     return out
 
 
+@njit(cache=True)
+def compiled_images(codes, rows, aux, q, v, pos, r0, Cen, m):
+    """The stacked models of the kinds ``codes`` (u,) with ``rows`` (u,) and parameters ``aux[code]``
+    ((K, N_AUX), one epoch of an :class:`EpochTable`) at states ``q`` (s, 4), ``v``, ``pos`` (s, 3): (s, m),
+    the kinds' :func:`compiled_model` side by side in the order of ``codes``."""
+    s = q.shape[0]
+    out = np.empty((s, m))
+    C = np.empty((3, 3))
+    tmp = np.empty(3)
+    for i in range(s):
+        r = 0
+        for u in range(codes.shape[0]):
+            compiled_model(codes[u], q[i], v[i], pos[i], aux[codes[u]], r0, Cen, out[i], r, rows[u], C, tmp)
+            r += rows[u]
+    return out
+
+
 # --------------------------------------------------------------------------
 # tables of the epochs
 # --------------------------------------------------------------------------
@@ -602,6 +632,27 @@ def updates_at(table: EpochTable, i: int, x, origin) -> list:
         h = functools.partial(k.model, aux=aux, origin=origin, rows=nr)
         ups.append(Update(k.name, table.z[i, c, :nr].copy(), R, h, table.angles[c, :nr].copy()))
     return ups
+
+
+def stacked_at(table: EpochTable, i: int, x):
+    """The updates of epoch ``i`` of ``table`` stacked in the order of the kinds, for the estimate ``x``: what
+    :func:`updates_at` gives, without the :class:`Update` objects.
+
+    Returns the kind codes (u,) int64 and their rows (u,) int64, the stacked measurement ``z`` (m,), noise
+    variances (m,) (each kind's ``noise``) and angle flags (m,) bool; ``m`` 0 where the epoch has no update.
+    """
+    codes = np.flatnonzero(table.avail[i])
+    rows = table.rows[codes]
+    z, r, ang = [], [], []
+    for c, nr in zip(codes.tolist(), rows.tolist()):
+        k = KINDS[c]
+        r_tab = table.r[i, c, :nr]
+        r.append(r_tab if k.noise is tabulated_noise else k.noise(x, r_tab, table.aux[i, c]))
+        z.append(table.z[i, c, :nr])
+        ang.append(table.angles[c, :nr])
+    if not z:
+        return codes, rows, np.zeros(0), np.zeros(0), np.zeros(0, bool)
+    return codes, rows, np.concatenate(z), np.concatenate(r), np.concatenate(ang)
 
 
 def epoch_updates(meas: Measurements, j: int, x, origin, cfg) -> list:

@@ -380,6 +380,48 @@ def test_boxplus_and_boxminus_against_numpy_and_scipy(rng):
     np.testing.assert_allclose(back[:, 6:9], (_scipy(q) * _scipy(q0).inv()).as_rotvec(), rtol=0, atol=1e-15)
 
 
+def _spd(rng, n=15):
+    A = rng.normal(size=(n, n)) * np.r_[[0.2] * 3, [0.01] * 3, [1e-3] * 3, [2e-5] * 3, [7e-3] * 3, [0.3] * (n - 15)]
+    return A.T @ A + np.diag(np.r_[[0.04] * 3, [1e-4] * 3, [1e-6] * 3, [4e-10] * 3, [5e-5] * 3, [0.1] * (n - 15)])
+
+
+@pytest.mark.parametrize("n", [15, 16, 18])
+def test_sigma_points_are_sigma_deviations_then_boxplus(rng, n):
+    # the UKF's draw, once compiled: bit for bit what filters.sigma_deviations and filters.boxplus give
+    from mwd import filters
+
+    q0, v0, p0, bg0, ba0 = _state(rng)
+    x = filters.NavStates(q0[None], v0[None], p0[None], bg0[None], ba0[None])
+    for _ in range(5):
+        P = _spd(rng, n)
+        scale = filters._sigma_scale(n, 0.5, 0.0)
+        ok, d, q, v, pos, bg, ba = kfilt.sigma_points(q0, v0, p0, bg0, ba0, np.linalg.cholesky(scale * P))
+        d_ref = filters.sigma_deviations(P, 0.5, 0.0)
+        X = filters.boxplus(x, d_ref)
+        assert ok
+        for a, b in zip((d, q, v, pos, bg, ba), (d_ref, X.q, X.v, X.pos, X.bg, X.ba)):
+            np.testing.assert_array_equal(a, b)
+    L = np.linalg.cholesky(_spd(rng, n))
+    L[3, 2] = np.nan
+    assert not kfilt.sigma_points(q0, v0, p0, bg0, ba0, L)[0]
+
+
+def test_sigma_mean_is_the_boxplus_and_boxminus_about_the_mean(rng):
+    from mwd import filters
+
+    q0, v0, p0, bg0, ba0 = _state(rng)
+    x = filters.NavStates(q0[None], v0[None], p0[None], bg0[None], ba0[None])
+    X = filters.boxplus(x, filters.sigma_deviations(_spd(rng), 0.5, 0.0))
+    Wm, Wc = filters.merwe_weights(15, 0.5, 2.0, 0.0)
+    mean_d = Wm @ filters.boxminus(X, X.take(0))
+    xq, xv, xpos, xbg, xba, r, rw = kfilt.sigma_mean(X.q, X.v, X.pos, X.bg, X.ba, mean_d[None, :], Wc)
+    xbar = filters.boxplus(X.take(0), mean_d)
+    r_ref = filters.boxminus(X, xbar)
+    for a, b in zip((xq, xv, xpos, xbg, xba, r, rw), (xbar.q, xbar.v, xbar.pos, xbar.bg, xbar.ba, r_ref,
+                                                      r_ref * Wc[:, None])):
+        np.testing.assert_array_equal(a, b)
+
+
 # --------------------------------------------------------------------------- sensors
 
 

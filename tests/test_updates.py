@@ -146,3 +146,55 @@ def test_one_epoch_is_its_row_of_the_table(short_scenario):
                 np.testing.assert_array_equal(ua.R, ub.R)
             seen |= {u.name for u in a}
     assert seen == set(updates.KIND_NAMES)
+
+
+def test_the_stacked_epoch_is_the_stack_of_its_updates(short_scenario):
+    # the UKF's loop stacks an epoch straight from the table (stacked_at) and evaluates the stack compiled
+    # (compiled_images): bit for bit the Update objects of updates_at, stacked, and their NumPy models
+    from mwd import scenarios
+
+    res = scenarios.run(short_scenario, "ekf")
+    m, est, origin = res.measurements, res.estimates, res.ref.origin
+    epochs = np.arange(m.t.size)
+    table = updates.tabulate(m, epochs, m.config)
+    r0, Cen = updates.origin_frame(origin)
+    rng = np.random.default_rng(3)
+    seen = set()
+    for i in np.r_[np.nonzero(np.diff(m.mode))[0], m.station_epoch[m.station_epoch >= 0][:4], [0, 50]]:
+        x = filters.NavStates(est.q[i:i + 1], est.v[i:i + 1], est.pos[i:i + 1], np.zeros((1, 3)), np.zeros((1, 3)))
+        P = np.diag(np.r_[[0.3] * 3, [0.02] * 3, [2e-3] * 3, [1e-5] * 3, [1e-2] * 3] ** 2)
+        X = filters.boxplus(x, filters.sigma_deviations(P * rng.uniform(0.5, 2.0), 0.5, 0.0))
+        ups = updates.updates_at(table, i, x, origin)
+        codes, rows, z, rd, ang = updates.stacked_at(table, i, x)
+        assert [updates.KIND_NAMES[c] for c in codes] == [u.name for u in ups]
+        assert rows.tolist() == [u.z.size for u in ups]
+        if not ups:
+            assert z.size == rd.size == ang.size == 0
+            continue
+        z_ref, R_ref, h_ref, ang_ref, _ = filters._stack(ups)
+        np.testing.assert_array_equal(z, z_ref)
+        np.testing.assert_array_equal(np.diag(rd), R_ref)
+        np.testing.assert_array_equal(ang, ang_ref)
+        Z = updates.compiled_images(codes, rows, table.aux[i], X.q, X.v, X.pos, r0, Cen, z.size)
+        np.testing.assert_array_equal(Z, h_ref(X))
+        seen |= {u.name for u in ups}
+    assert seen == set(updates.KIND_NAMES)
+
+
+def test_the_cupt_noise_is_numpys_mcm_sigma(site):
+    # the CUPT's noise at the estimate, compiled: bit for bit the NumPy composition it replaced
+    from mwd.aiding import mcm_position_sigma
+    from mwd.survey import dogleg
+
+    kind = updates.kind("cupt")
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        X = _random_states(rng, site, m=1)
+        aux = _random_aux(rng, kind)
+        aux[6], aux[7] = rng.uniform(0.05, 0.5), rng.uniform(0.01, 0.2)  # the MD sigma and the floor (m)
+        r = rng.uniform(0.0, 0.1, 3) ** 2
+        inc, azi, _ = filters.tool_angles_batch(X.q)
+        inc2, azi2 = float(inc[0]), float(azi[0])
+        beta = np.asarray(dogleg(aux[0], aux[1], inc2, azi2))
+        sig = mcm_position_sigma(aux[0], aux[1], inc2, azi2, beta, aux[6], aux[7])
+        np.testing.assert_array_equal(kind.noise(X, r, aux), np.sqrt(sig**2 + r) ** 2)

@@ -202,3 +202,45 @@ def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
     fn = C @ fb
     F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
     return np.eye(15) + F * T + 0.5 * (F @ F) * T * T
+
+
+@njit(cache=True)
+def sigma_points(q0, v0, pos0, bg0, ba0, L):
+    """Merwe's sigma points about the state ``x0`` from ``L`` (n, n), the lower Cholesky factor of
+    ``(n + lambda) P``: :func:`mwd.filters.sigma_deviations` and :func:`mwd.filters.boxplus` in one pass.
+
+    Returns ``ok`` (False if ``L`` holds a value that is not finite), the deviations ``d`` (2n+1, n)
+    (rows ``0``, ``+U_k``, ``-U_k`` with ``U = L^T``) and the states ``x0 [+] d_i``: ``q`` (2n+1, 4),
+    ``v``, ``pos``, ``bg``, ``ba`` (2n+1, 3).
+    """
+    n = L.shape[0]
+    ok = True
+    d = np.empty((2 * n + 1, n))
+    for j in range(n):
+        d[0, j] = 0.0
+    for k in range(n):
+        for j in range(n):
+            u = L[j, k]
+            if not np.isfinite(u):
+                ok = False
+            d[1 + k, j] = u
+            d[1 + n + k, j] = -u
+    q, v, pos, bg, ba = boxplus_kernel(q0, v0, pos0, bg0, ba0, d)
+    return ok, d, q, v, pos, bg, ba
+
+
+@njit(cache=True)
+def sigma_mean(q, v, pos, bg, ba, mean_d, Wc):
+    """The mean of propagated sigma points and their deviations from it, as :meth:`mwd.filters.UKF` takes them.
+
+    ``xbar = X_0 [+] mean_d`` (``mean_d`` (1, 15): the weighted mean of ``X_i [-] X_0``), the deviations
+    ``r = X_i [-] xbar`` (m, 15) and ``r`` times each point's covariance weight ``Wc`` (m,).
+    Returns ``xq`` (1, 4), ``xv``, ``xpos``, ``xbg``, ``xba`` (1, 3), ``r`` and ``r Wc``.
+    """
+    xq, xv, xpos, xbg, xba = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], mean_d)
+    r = boxminus_kernel(q, v, pos, bg, ba, xq[0], xv[0], xpos[0], xbg[0], xba[0])
+    rw = np.empty_like(r)
+    for i in range(r.shape[0]):
+        for j in range(r.shape[1]):
+            rw[i, j] = r[i, j] * Wc[i]
+    return xq, xv, xpos, xbg, xba, r, rw
