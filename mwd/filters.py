@@ -287,24 +287,48 @@ def _raise_not_pd(err, flag):
     raise np.linalg.LinAlgError("Matrix is not positive definite")
 
 
+def _error_states():
+    """NumPy's floating-point error state variable and the two states ``np.linalg.solve`` and
+    ``np.linalg.cholesky`` set around their gufunc (made once: ``np.errstate`` makes them at every call,
+    which costs more than a 15 x 15 Cholesky), or None."""
+    try:
+        from numpy._core._ufunc_config import _extobj_contextvar, _make_extobj
+
+        kw = dict(invalid="call", over="ignore", divide="ignore", under="ignore")
+        return _extobj_contextvar, _make_extobj(call=_raise_singular, **kw), _make_extobj(call=_raise_not_pd, **kw)
+    except (ImportError, TypeError):
+        return None
+
+
+_ERR_STATES = _error_states() if _LAPACK is not None else None
+
+
 def _solve(a, b):
     """``np.linalg.solve(a, b)`` of float64 arrays ``a`` (m, m) and ``b`` (m,) or (m, k): NumPy's own LAPACK call
     (its gufunc, under the floating-point error state ``np.linalg.solve`` sets) without the wrapper's checks
     of types and shapes, which cost more than the solve at these sizes."""
-    if _LAPACK is None:
+    if _ERR_STATES is None:
         return np.linalg.solve(a, b)
-    with np.errstate(call=_raise_singular, invalid="call", over="ignore", divide="ignore", under="ignore"):
+    var, singular, _ = _ERR_STATES
+    token = var.set(singular)
+    try:
         return (_LAPACK.solve1 if b.ndim == 1 else _LAPACK.solve)(a, b, signature="dd->d")
+    finally:
+        var.reset(token)
 
 
 def _cholesky(P):
     """NumPy's lower Cholesky factor of ``P`` (float64, (n, n)), None where LAPACK finds it not positive definite
     (``np.linalg.cholesky``'s own LAPACK call, as in :func:`_solve`)."""
     try:
-        if _LAPACK is None:
+        if _ERR_STATES is None:
             return np.linalg.cholesky(P)
-        with np.errstate(call=_raise_not_pd, invalid="call", over="ignore", divide="ignore", under="ignore"):
+        var, _, not_pd = _ERR_STATES
+        token = var.set(not_pd)
+        try:
             return _LAPACK.cholesky_lo(P, signature="d->d")
+        finally:
+            var.reset(token)
     except np.linalg.LinAlgError:
         return None
 

@@ -641,18 +641,21 @@ def stacked_at(table: EpochTable, i: int, x):
     Returns the kind codes (u,) int64 and their rows (u,) int64, the stacked measurement ``z`` (m,), noise
     variances (m,) (each kind's ``noise``) and angle flags (m,) bool; ``m`` 0 where the epoch has no update.
     """
-    codes = np.flatnonzero(table.avail[i])
-    rows = table.rows[codes]
-    z, r, ang = [], [], []
-    for c, nr in zip(codes.tolist(), rows.tolist()):
-        k = KINDS[c]
-        r_tab = table.r[i, c, :nr]
-        r.append(r_tab if k.noise is tabulated_noise else k.noise(x, r_tab, table.aux[i, c]))
-        z.append(table.z[i, c, :nr])
-        ang.append(table.angles[c, :nr])
-    if not z:
-        return codes, rows, np.zeros(0), np.zeros(0), np.zeros(0, bool)
-    return codes, rows, np.concatenate(z), np.concatenate(r), np.concatenate(ang)
+    key = table.avail[i].tobytes()
+    stacks = table.__dict__.setdefault("_stacks", {})  # per pattern of available kinds (a handful in a run)
+    if key not in stacks:
+        codes = np.flatnonzero(table.avail[i])
+        rows = table.rows[codes]
+        sel = np.array([c * MAX_ROWS + a for c, nr in zip(codes, rows) for a in range(nr)], np.int64)
+        at = np.cumsum(np.r_[0, rows])
+        own = [(int(c), at[u], at[u + 1]) for u, c in enumerate(codes) if KINDS[c].noise is not tabulated_noise]
+        stacks[key] = codes, rows, sel, table.angles.reshape(-1)[sel], own
+    codes, rows, sel, ang, own = stacks[key]
+    z = table.z[i].reshape(-1)[sel]
+    r = table.r[i].reshape(-1)[sel]
+    for c, a, b in own:  # a noise that depends on the state
+        r[a:b] = KINDS[c].noise(x, r[a:b], table.aux[i, c])
+    return codes, rows, z, r, ang
 
 
 def epoch_updates(meas: Measurements, j: int, x, origin, cfg) -> list:
