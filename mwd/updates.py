@@ -37,9 +37,10 @@ place, everything the three filter paths need:
   :func:`compiled_model` and :func:`compiled_noise`.
 
 :func:`tabulate` stacks the kinds' tables into an :class:`EpochTable`, which
-both the Python filter loop (:func:`updates_at`, building :class:`Update`
-objects) and the compiled EKF loop read; :mod:`mwd._ekf` knows no kind by
-name.
+the Python filter loops (:func:`updates_at`, building :class:`Update`
+objects; the UKF's :func:`stacked_at` and :func:`compiled_images`, the same
+numbers without them) and the compiled EKF loop read; :mod:`mwd._ekf` knows
+no kind by name.
 
 Adding a kind
 -------------
