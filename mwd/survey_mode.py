@@ -509,10 +509,13 @@ def attitude_cross_covariance(mom, idx, smoothed_cov=None):
     (P_l|l P_l|l-1^-1 Phi_l) P_i|i`` for ``i <= j``. Smoothed: ``Cov(e_i, e_j) =
     G_i ... G_{j-1} P^s_j`` (Rauch et al. 1965) with the smoother gains ``G_k =
     P_k|k Phi_k+1^T P_k+1|k^-1`` and ``smoothed_cov`` (n, 15, 15). ``mom``: the
-    :class:`mwd.smoother.ForwardMoments` of an EKF run (``link_kind`` transition).
+    :class:`mwd.smoother.ForwardMoments` of an EKF run (``link_kind`` transition) or of a UKF run (``link_kind``
+    cross: the sigma points' cross-covariance ``C_l = P_l-1|l-1 Phi_l^T`` of the unscented prediction, which
+    gives the statistically linearized ``Phi_l = C_l^T P_l-1|l-1^-1`` and ``G_k = C_k+1 P_k+1|k^-1``).
     """
-    if mom.link_kind != "transition":
-        raise ValueError("attitude_cross_covariance: needs the EKF's transition matrices")
+    if mom.link_kind not in ("transition", "cross"):
+        raise ValueError(f"attitude_cross_covariance: link_kind {mom.link_kind!r} is not transition or cross")
+    cross = mom.link_kind == "cross"
     idx = np.asarray(idx, int)
     order = np.argsort(idx, kind="stable")
     srt = idx[order]
@@ -524,7 +527,8 @@ def attitude_cross_covariance(mom, idx, smoothed_cov=None):
         active = 0
         for l in range(srt[0], srt[-1] + 1):
             if l > srt[0] and active:
-                M = mom.P_filt[l] @ np.linalg.solve(mom.P_pred[l], mom.link[l])
+                phi = np.linalg.solve(mom.P_filt[l - 1], mom.link[l]).T if cross else mom.link[l]
+                M = mom.P_filt[l] @ np.linalg.solve(mom.P_pred[l], phi)
                 X[:active] = M @ X[:active]
             while active < s and srt[active] == l:
                 X[active] = mom.P_filt[l]
@@ -535,7 +539,8 @@ def attitude_cross_covariance(mom, idx, smoothed_cov=None):
         first = s
         for k in range(srt[-1], srt[0] - 1, -1):
             if k < srt[-1] and first < s:
-                G = np.linalg.solve(mom.P_pred[k + 1], mom.link[k + 1] @ mom.P_filt[k]).T
+                rhs = mom.link[k + 1].T if cross else mom.link[k + 1] @ mom.P_filt[k]  # C_k+1^T
+                G = np.linalg.solve(mom.P_pred[k + 1], rhs).T
                 X[first:] = G @ X[first:]
             while first > 0 and srt[first - 1] == k:
                 first -= 1
@@ -673,7 +678,7 @@ def survey_result(res, methods=METHODS) -> SurveyResult:
                 continue
             inc, azi, pos = chain.listing(e.q[idx])
             own = np.full((idx.size, 3, 3), np.nan)
-            if est.moments is not None and est.moments.link_kind == "transition":
+            if est.moments is not None:
                 C = attitude_cross_covariance(est.moments, idx, None if name == "forward" else e.cov)
                 own = chain_covariance(meas.station_md, inc, azi, C, chain.tie_md)
             sol[name] = (inc, azi, pos, own + shared_cov)
@@ -877,7 +882,7 @@ def survey_draw(scn, seed, shared=None, filter_name="ekf", smooth=True):
 RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
                "case3_survey": ("case3_survey", "ekf", 100, None, True),
                "j_well_survey": ("j_well_survey", "ekf", 100, None, True),
-               **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 10,
+               **{f"case1_survey_no_{g.replace(' ', '_')}": ("case1_survey", "ekf", 100,
                                                              tuple(x for x in SHARED_GROUPS if x != g), False)
                   for g in SHARED_GROUPS},
                "case1_survey_sensors": ("case1_survey", "ekf", 100, (), False),
@@ -922,12 +927,106 @@ def results_files(name, folder=None):
             folder / f"survey_{name}.json")
 
 
-def write_results(name, runs=None, parts=None, folder=None, progress=None):
+def _float32_stations(st):
+    """Station rows with their float64 columns as float32 (what the cache keeps)."""
+    st = st.copy()
+    for c in st.columns:
+        if st[c].dtype == np.float64:
+            st[c] = st[c].astype(np.float32)
+    return st
+
+
+def _same_bits(a: pd.DataFrame, b: pd.DataFrame):
+    """Whether two frames have the same columns in the same order, dtypes and values bit for bit (NaN equal
+    to NaN only with the same bits)."""
+    if list(a.columns) != list(b.columns) or len(a) != len(b):
+        return False
+    for c in a.columns:
+        x, y = a[c].to_numpy(), b[c].to_numpy()
+        if x.dtype != y.dtype:
+            return False
+        if x.dtype.kind == "f":
+            if not np.array_equal(x.view(f"u{x.dtype.itemsize}"), y.view(f"u{y.dtype.itemsize}")):
+                return False
+        elif not np.array_equal(x, y):
+            return False
+    return True
+
+
+def parts_from_cache(name, parts, runs, folder=None):
+    """Put the draws of the existing cache of ``RESULT_JOBS[name]`` that the folder ``parts`` lacks into it
+    (seeds ``1..runs``), so that :func:`write_results` resumes from the cache as from its own parts.
+
+    Only a cache whose stamp is of this package version, scenario hash (:func:`job_scenario`) and filter is
+    used; its station rows are the cache's float32 ones (the cache casts the new draws' rows the same way, so
+    the merged cache is what one run of all the draws writes). Returns the seeds put in (sorted list).
+    """
+    import json
+    from pathlib import Path
+
+    from . import __version__
+    from .montecarlo import scenario_hash
+
+    scen, filt, _, _, keep_stations = RESULT_JOBS[name]
+    f_td, f_st, f_js = results_files(name, folder)
+    if not f_td.exists() or not f_js.exists() or (keep_stations and not f_st.exists()):
+        return []
+    stamp = json.loads(f_js.read_text())
+    if (stamp.get("version"), stamp.get("filter"), stamp.get("scenario_hash")) != (
+            __version__, filt, scenario_hash(job_scenario(name))):
+        return []
+    parts = Path(parts)
+    parts.mkdir(parents=True, exist_ok=True)
+    td = pd.read_parquet(f_td)
+    st = pd.read_parquet(f_st) if keep_stations else None
+    put = []
+    for i, seed in enumerate(td.seed.to_numpy()):
+        seed = int(seed)
+        p = parts / f"draw_{seed:05d}.parquet"
+        if seed > runs or p.exists():
+            continue
+        if keep_stations:
+            s = st[st.seed == seed].reset_index(drop=True)
+            if s.empty:
+                continue
+            s.to_parquet(parts / f".st_{seed:05d}.parquet")
+            (parts / f".st_{seed:05d}.parquet").rename(parts / f"st_{seed:05d}.parquet")
+        td.iloc[[i]].reset_index(drop=True).to_parquet(parts / f".draw_{seed:05d}.parquet")
+        (parts / f".draw_{seed:05d}.parquet").rename(p)
+        put.append(seed)
+    return sorted(put)
+
+
+def rerun_matches_part(name, seed, parts, scn=None, shared=None):
+    """Rerun draw ``seed`` of ``RESULT_JOBS[name]`` and compare it with the one kept in ``parts``: the TD row
+    bit for bit, the station rows bit for bit after the cache's float32 cast. Returns ``(same, what)``:
+    whether they match and, if not, which table differs."""
+    from pathlib import Path
+
+    from .scenarios import error_free
+
+    _, filt, _, _, keep_stations = RESULT_JOBS[name]
+    scn = job_scenario(name) if scn is None else scn
+    shared = error_free(scn) if shared is None else shared
+    row, st = survey_draw(scn, seed, shared, filt, smooth=keep_stations)
+    parts = Path(parts)
+    if not _same_bits(pd.DataFrame([row]), pd.read_parquet(parts / f"draw_{seed:05d}.parquet")):
+        return False, "TD row"
+    if keep_stations and not _same_bits(_float32_stations(st),
+                                        _float32_stations(pd.read_parquet(parts / f"st_{seed:05d}.parquet"))):
+        return False, "station rows"
+    return True, ""
+
+
+def write_results(name, runs=None, parts=None, folder=None, progress=None, from_cache=True, check=True):
     """Run (or resume from ``parts``) the draws of ``RESULT_JOBS[name]`` and write its cache files.
 
     Each finished draw is kept in ``parts`` (a folder) so that an interrupted job resumes; the cache keeps
     the TD row of every draw and the station rows (float32) with a stamp of the package version, the
-    scenario hash and the seeds.
+    scenario hash and the seeds. ``from_cache``: the draws of the existing cache that ``parts`` lacks are
+    taken from it (:func:`parts_from_cache`); ``check``: when draws are taken from the cache and new ones
+    are to run, the last draw taken is first rerun and must reproduce its rows bit for bit
+    (:func:`rerun_matches_part`), else ``ValueError`` and nothing is written.
     """
     import json
     from pathlib import Path
@@ -941,11 +1040,17 @@ def write_results(name, runs=None, parts=None, folder=None, progress=None):
     scn = job_scenario(name)
     parts = Path(parts or f"_build/results_survey/{name}")
     parts.mkdir(parents=True, exist_ok=True)
+    taken = parts_from_cache(name, parts, n, folder) if from_cache else []
+    todo = [s for s in range(1, n + 1) if not (parts / f"draw_{s:05d}.parquet").exists()]
     shared = None
-    for seed in range(1, n + 1):
+    if taken and todo and check:
+        shared = error_free(scn)
+        same, what = rerun_matches_part(name, taken[-1], parts, scn, shared)
+        if not same:
+            raise ValueError(f"{results_files(name, folder)[0]}: seed {taken[-1]} reruns to another {what}; "
+                             "the cached draws are of another code, rerun the job from seed 1")
+    for seed in todo:
         p = parts / f"draw_{seed:05d}.parquet"
-        if p.exists():
-            continue
         shared = error_free(scn) if shared is None else shared
         row, st = survey_draw(scn, seed, shared, filt, smooth=keep_stations)
         st.to_parquet(parts / f".st_{seed:05d}.parquet")
@@ -960,10 +1065,7 @@ def write_results(name, runs=None, parts=None, folder=None, progress=None):
     if keep_stations:
         st = pd.concat([pd.read_parquet(parts / f"st_{s:05d}.parquet") for s in range(1, n + 1)],
                        ignore_index=True)
-        for c in st.columns:
-            if st[c].dtype == np.float64:
-                st[c] = st[c].astype(np.float32)
-        st.to_parquet(f_st)
+        _float32_stations(st).to_parquet(f_st)
     f_js.write_text(json.dumps({"version": __version__, "scenario": scen, "filter": filt, "runs": n,
                                 "scenario_hash": scenario_hash(scn)}, indent=1) + "\n")
     return f_td

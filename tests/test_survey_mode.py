@@ -1,10 +1,12 @@
 """Survey mode (``aiding.station_coordinates: survey``, mwd.survey_mode): no reference reaches the aiding, the
 depth and reference terms carry the ISCWSA magnitudes, the station-only MWD survey shares the INS's draws."""
 
+import json
 import math
 from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
@@ -97,6 +99,27 @@ def test_attitude_cross_covariance_diagonal(run):
     Cs = survey_mode.attitude_cross_covariance(est.moments, idx, run.smoothed.cov)
     for a, i in enumerate(idx):
         np.testing.assert_allclose(Cs[a, a], run.smoothed.cov[i, 6:9, 6:9], rtol=1e-12)
+
+
+def test_attitude_cross_covariance_of_the_cross_form_is_the_transitions(run):
+    # the UKF keeps the cross-covariance C_l = P_l-1|l-1 Phi_l^T instead of Phi_l; for the EKF's own moments
+    # written in that form the covariances between the stations' attitude errors must come out the same
+    est, meas = run.estimates, run.measurements
+    k0 = int(round(run.scenario.alignment_s * run.ref.rate_hz))
+    idx = meas.survey.survey_epochs(np.nonzero(meas.k > k0)[0])[:5]
+    m = est.moments
+    sl = slice(0, idx.max() + 2)
+    link = np.zeros_like(m.link[sl])
+    link[1:] = m.P_filt[sl][:-1] @ np.swapaxes(m.link[sl][1:], 1, 2)
+    cross = replace(m, link_kind="cross", link=link, P_filt=m.P_filt[sl], P_pred=m.P_pred[sl])
+    for smoothed in (None, run.smoothed.cov):
+        a = survey_mode.attitude_cross_covariance(m, idx, smoothed)
+        b = survey_mode.attitude_cross_covariance(cross, idx, smoothed)
+        if smoothed is None:  # the forward stations' errors correlate, far above the tolerance below
+            assert np.abs(a[0, 1]).max() > 1e-3 * np.abs(a[1, 1]).max()
+        np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-9 * np.abs(a).max())
+    with pytest.raises(ValueError, match="link_kind"):
+        survey_mode.attitude_cross_covariance(replace(m, link_kind="none"), idx)
 
 
 def test_depth_terms_have_the_iscwsa_magnitudes():
@@ -270,3 +293,63 @@ def test_case3_cache_reruns_one_draw_bit_for_bit():
     first = td[td.seed == 2].iloc[0]
     for c, v in row.items():
         assert first[c] == v, c
+
+
+@pytest.fixture(scope="module")
+def short_survey(short_scenario):
+    return replace(short_scenario, aiding=replace(short_scenario.aiding, station_coordinates="survey"),
+                   survey=survey_mode.SurveyConfig())
+
+
+def _cache_frames(folder, name):
+    f_td, f_st, f_js = survey_mode.results_files(name, folder)
+    return pd.read_parquet(f_td), pd.read_parquet(f_st), json.loads(f_js.read_text())
+
+
+def test_a_job_resumed_from_its_cache_writes_what_one_run_writes(short_survey, tmp_path, monkeypatch):
+    # the parts of a job lost, its cache kept: the job takes the cached draws, reruns the last one bit for
+    # bit, runs only the missing seeds, and the merged cache is the one a single run of all seeds writes
+    monkeypatch.setitem(survey_mode.RESULT_JOBS, "short", ("short", "ekf", 2, None, True))
+    monkeypatch.setattr(survey_mode, "job_scenario", lambda name: short_survey)
+    merged, single = tmp_path / "merged", tmp_path / "single"
+    merged.mkdir(), single.mkdir()
+    survey_mode.write_results("short", 1, tmp_path / "lost", merged)
+    ran = []
+    survey_mode.write_results("short", 2, tmp_path / "resumed", merged, progress=lambda i, n: ran.append(i))
+    assert ran == [2]
+    survey_mode.write_results("short", 2, tmp_path / "one", single, from_cache=False)
+    (td_a, st_a, js_a), (td_b, st_b, js_b) = _cache_frames(merged, "short"), _cache_frames(single, "short")
+    assert js_a == js_b and js_a["runs"] == 2 and list(td_a.seed) == [1, 2]
+    pd.testing.assert_frame_equal(td_a, td_b, check_exact=True)
+    pd.testing.assert_frame_equal(st_a, st_b, check_exact=True)
+    assert (st_a.dtypes[["err_n", "sigma_v"]] == np.float32).all()
+    # a cache whose draw no longer reruns the same is refused before anything is run or written
+    f_td = survey_mode.results_files("short", merged)[0]
+    td_a.loc[1, "forward_err_n"] += 1e-12
+    td_a.to_parquet(f_td)
+    with pytest.raises(ValueError, match="seed 2 reruns to another TD row"):
+        survey_mode.write_results("short", 3, tmp_path / "tampered", merged)
+    assert pd.read_parquet(f_td).forward_err_n[1] == td_a.forward_err_n[1]
+    # a cache of another scenario is not taken
+    monkeypatch.setattr(survey_mode, "job_scenario", lambda name: replace(short_survey, terms=short_survey.terms[:-1]))
+    assert survey_mode.parts_from_cache("short", tmp_path / "other", 2, single) == []
+
+
+def test_j_well_cache_station_survey_reruns_bit_for_bit():
+    # a J-well draw with the INS takes about 40 s; its station-only MWD survey reruns the same sensor,
+    # field, interference, sag, misalignment and depth draws of that seed with no filter, so the cached
+    # draws' station-only columns must come back bit for bit (station rows after the cache's float32)
+    name = "j_well_survey"
+    td, st, stamp = survey_mode.read_results(name)
+    scn = survey_mode.job_scenario(name)
+    assert stamp["scenario_hash"] == montecarlo.scenario_hash(scn)
+    seed = int(td.seed.max())  # the newest draw the cache has
+    row, stations = survey_mode.stations_draw(scn, seed, scenarios.error_free(scn))
+    want = td[td.seed == seed].iloc[0]
+    cols = [c for c in row if c.startswith("stations_")]
+    assert len(cols) == 11
+    for c in cols:
+        assert np.float64(want[c]).tobytes() == np.float64(row[c]).tobytes(), c
+    got = st[(st.seed == seed) & (st.method == "stations")].reset_index(drop=True)
+    for c in ("md_m", "inc_rad", "azi_rad", "err_n", "err_e", "err_v", "sigma_n", "sigma_e", "sigma_v"):
+        np.testing.assert_array_equal(got[c].to_numpy(), stations[c].to_numpy().astype(np.float32), err_msg=c)
