@@ -15,8 +15,13 @@ again:
   headings given white errors of the variance the filter assumes,
   ``aiding.heading_error: white``). The NEES share it gains is what that
   term costs the filter;
-* a *filter* ablation changes only the filter's noise or configuration (no
-  state is added): a fix, where one works.
+* a *filter* ablation changes only the filter's noise or configuration: a
+  fix, where one works. Three are the remedies the consistent scenarios with
+  them (``case1_consistent_hb``, ``case3_consistent_hb``) carry: the
+  heading-bias state per stop (``heading_bias_state``, one state more), the
+  vibration velocity's slow remainder considered in the reported velocity
+  covariance (``vibration_consider``) and the attitude noise at rest
+  (``attitude_rest_noise``); ``remedies`` is the three together.
 
 :func:`run` makes the draws (:func:`mwd.montecarlo.run_job`, resumable: one
 output folder per case and ablation), :func:`summarize` reduces each job to
@@ -100,7 +105,44 @@ ABLATIONS = {a.name: a for a in (
                  scn, q_att_rest=quiet_attitude_noise(scn))),
     Ablation("rotation_noise", "filter", "gyro-bias process noise where the string starts or stops turning "
              "(filter.rotation_noise)", lambda scn: replace(scn, rotation_noise=True)),
+    Ablation("heading_bias_state", "filter", "the error a stop's magnetometer headings share a filter state, new "
+             "at each stop; the headings keep their white noise (filter.heading_bias_state)",
+             lambda scn: with_heading_bias(scn)),
+    Ablation("vibration_consider", "filter", "the vibration velocity's slow remainder considered in the reported "
+             "velocity covariance (filter.consider_vibration)",
+             lambda scn: replace(scn, filter=replace(scn.filter, consider_vibration=True))),
+    Ablation("remedies", "filter", "the filter remedies together: the heading-bias state, the remainder "
+             "considered, the attitude noise at rest, the ZUPT sigma of the stationary vibration",
+             lambda scn: remedied(scn)),
 )}
+
+
+def quiet_zupt_sigma(scn):
+    """The ZUPT's standard deviation (m/s) the vibration model implies: the RMS velocity of the stationary
+    vibration (:func:`mwd.aiding.vibration_velocity_rms`), at most the scenario's ``aiding.zupt_sigma``."""
+    from .aiding import vibration_velocity_rms  # noqa: PLC0415
+
+    env = scn.environment
+    if "vibration" not in scn.terms or not env.vibration_stationary:
+        return scn.aiding.zupt_sigma
+    return min(vibration_velocity_rms(env.vibration_stationary, env.vibration_band), scn.aiding.zupt_sigma)
+
+
+def remedied(scn):
+    """``scn`` with the heading-bias state (:func:`with_heading_bias`), the vibration remainder considered
+    (``filter.consider_vibration``), the attitude noise at rest (:func:`quiet_attitude_noise`) and the ZUPT
+    sigma of the stationary vibration (:func:`quiet_zupt_sigma`)."""
+    scn = with_heading_bias(scn)
+    return replace(scn, filter=replace(scn.filter, consider_vibration=True), q_att_rest=quiet_attitude_noise(scn),
+                   aiding=replace(scn.aiding, zupt_sigma=quiet_zupt_sigma(scn)))
+
+
+def with_heading_bias(scn):
+    """``scn`` with the heading-bias state (``filter.heading_bias_state``), the headings' white noise from its
+    sensor model (:func:`mwd.consistency.heading_white_noise`), as the scenario file's switch gives it."""
+    white = consistency.heading_white_noise(scn.model, scn.environment, scn.terms, scn.schedule.rate_hz,
+                                            scn.aiding.update_rate)
+    return replace(scn, filter=replace(scn.filter, heading_bias_state=True, heading_white=white))
 
 
 def quiet_attitude_noise(scn):
@@ -184,22 +226,45 @@ def _write(path, frame, head, float_format=None):
 
 
 #: the ablations whose per-epoch averages the cache keeps (the chapter's figure of the NEES over time)
-EPOCH_JOBS = ("baseline", "vibration_remainder", "heading_white")
+EPOCH_JOBS = ("baseline", "vibration_remainder", "heading_white", "heading_bias_state", "vibration_consider",
+              "remedies")
 
 
-def write_results(jobs, seeds, folder=None, filter_name="ekf"):
+def write_results(jobs, seeds, folder=None, filter_name="ekf", add=False):
     """Write the cache from ``jobs`` (``{(case, name): (draws, epochs)}``, :func:`run`), all of ``seeds``.
 
     :data:`TABLE_FILE`: :func:`summarize` of each job; :data:`DRAWS_FILE`: :func:`draw_rows` of every draw
     (floats as pandas writes them: they read back bit for bit); :data:`EPOCHS_FILE`: for the ablations of
     :data:`EPOCH_JOBS`, the average NEES of each group at each kept epoch (5 digits, for the figures), whether
-    the tool drills then and whether the epoch is a station update's. Returns the table file's path.
+    the tool drills then and whether the epoch is a station update's. With ``add`` the jobs of the cache
+    already in ``folder`` that ``jobs`` does not hold are kept as they are (:func:`read_results` checks them:
+    the same package version and scenario hashes; the same seeds and filter are required), so new ablations
+    join the cache without rerunning the old ones. Returns the table file's path.
     """
     folder = DATA_DIR / "results" if folder is None else Path(folder)
     seeds = [int(s) for s in seeds]
     head = {"made by": "tools/results_consistency.py", "package version": __version__,
             "filter": filter_name, "seeds": f"{seeds[0]}-{seeds[-1]}", "draws": len(seeds)}
     tables, rows, eps = [], [], []
+    if add and (folder / TABLE_FILE).exists():
+        old = read_results(folder)
+        for key in ("filter", "seeds"):
+            if str(old.meta.get(key)) != str(head[key]):
+                raise ValueError(f"{folder / TABLE_FILE}: {key} {old.meta.get(key)!r}, the new jobs' "
+                                 f"{head[key]!r}: add only jobs of the same {key}")
+        for key, h in old.meta.items():
+            if not key.startswith("scenario hash "):
+                continue
+            case, name = key[len("scenario hash "):].split("/")
+            if (case, name) in jobs:
+                continue
+            head[key] = h
+            sel = lambda f: f[(f.case == case) & (f.ablation == name)].drop(columns=["case", "ablation"])  # noqa
+            tables.append(sel(old.table).assign(case=case, ablation=name))
+            rows.append(sel(old.draws).assign(case=case, ablation=name))
+            e = sel(old.epochs)
+            if len(e):
+                eps.append(e.assign(case=case, ablation=name))
     for (case, name), (draws, epochs) in jobs.items():
         have = sorted(int(s) for s in draws.seed)
         if have != seeds:

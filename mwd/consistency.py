@@ -186,3 +186,152 @@ def nis_verdict(sums, counts, dof, level: float = 0.95) -> pd.DataFrame:
         m = sums[k] / c
         rows[k] = {"mean": m, "lo": lo, "hi": hi, "inside": bool(lo <= m <= hi), "updates": int(c)}
     return pd.DataFrame(rows).T
+
+
+# --------------------------------------------------------------------------
+# what the filters' consistency remedies take from the sensor model
+# --------------------------------------------------------------------------
+
+def heading_white_noise(model, environment, terms, rate_hz, update_rate):
+    """The white noise of one filter epoch's averaged readings: what the heading-bias state leaves the headings.
+
+    A stop's magnetometer heading of one epoch is computed from the readings
+    averaged over the epoch's ``rate_hz / update_rate`` samples
+    (:func:`mwd.aiding.make_measurements`). Their errors that change from one
+    epoch to the next: the magnetometers' white noise (``model.mag.noise``
+    per sample, averaged: ``noise / sqrt(samples)``), the accelerometers'
+    velocity random walk averaged over the epoch of ``T = 1 / update_rate``
+    s (``white_noise / sqrt(T)``) and the stationary vibration, whose mean
+    over an epoch is its velocity's change over the epoch divided by ``T``
+    (``sqrt(2) v_rms / T``, ``v_rms`` of :func:`mwd.aiding.vibration_velocity_rms`:
+    at a 1 s epoch the velocities at its ends are nearly independent).
+    The error the headings of a stop share is the heading-bias state's.
+
+    Parameters
+    ----------
+    model : mwd.sensors.SensorModel
+    environment : mwd.sensors.Environment
+    terms : sequence of str
+        The sensor error terms simulated (:data:`mwd.sensors.TERMS`): ``mag``,
+        ``noise`` and ``vibration`` enter.
+    rate_hz, update_rate : float
+        The IMU rate and the filter's epoch rate (Hz).
+
+    Returns
+    -------
+    (float, float)
+        Standard deviations per axis of an epoch's averaged magnetometer (nT)
+        and accelerometer (m/s^2) readings (``FilterConfig.heading_white``).
+    """
+    from .aiding import vibration_velocity_rms  # noqa: PLC0415
+
+    samples = rate_hz / update_rate
+    T = 1.0 / update_rate
+    w_B = model.mag.noise / np.sqrt(samples) if "mag" in terms else 0.0
+    w_f2 = model.accel.white_noise ** 2 / T if "noise" in terms else 0.0
+    if "vibration" in terms and environment.vibration_stationary > 0:
+        w_f2 += (np.sqrt(2.0) * vibration_velocity_rms(environment.vibration_stationary,
+                                                        environment.vibration_band) / T) ** 2
+    return float(w_B), float(np.sqrt(w_f2))
+
+
+def vibration_displacement_rms(band, rate_hz):
+    """RMS displacement (m) of the simulated drilling vibration per 1 m/s^2 RMS of its force.
+
+    The vibration force of :func:`mwd.sensors.corrupt` is white noise through the band's fourth-order
+    Butterworth band-pass filter (``band`` (low, high) Hz, at the IMU rate ``rate_hz``), scaled to unit RMS;
+    its displacement is its double integral, of variance ``int S(f) / (2 pi f)^4 df`` over the one-sided
+    spectrum ``S`` (the filter's power response, computed with :func:`scipy.signal.sosfreqz`).
+    """
+    from scipy import signal  # noqa: PLC0415
+
+    nyq = 0.5 * rate_hz
+    sos = signal.butter(4, [band[0] / nyq, band[1] / nyq], btype="bandpass", output="sos")
+    energy = float(np.sum(signal.sosfilt(sos, np.r_[1.0, np.zeros(4095)]) ** 2))
+    f, h = signal.sosfreqz(sos, worN=1 << 16, fs=rate_hz)
+    s = np.abs(h[1:]) ** 2 / energy * 2.0 / rate_hz  # one-sided spectrum of the unit-RMS force, (m/s^2)^2/Hz
+    return float(np.sqrt(np.sum(s / (2 * np.pi * f[1:]) ** 4) * (f[1] - f[0])))
+
+
+def vibration_remainder_variance(ref, environment, terms):
+    r"""Per-axis variance (m^2/s^2) of the vibration velocity's slow remainder at every reference sample.
+
+    The vibration force is ``V(t) x(t)``: band-limited unit noise ``x`` times the level ``V``
+    (:func:`mwd.sensors.vibration_level`), which ramps at every start and stop of drilling. Its integral,
+    the vibration velocity the strapdown solution follows (:func:`mwd.sensors.vibration_velocity`), is by
+    parts
+
+    .. math:: \int V x \, dt = V X - \int \dot V X \, dt = V X - \dot V D + \sum_{t_j < t} \Delta\dot V_j D(t_j)
+
+    with ``X``, ``D`` the unit noise's velocity and displacement (both bounded: the band has no DC) and
+    ``Delta dV_j`` the jumps of the level's slope (the kinks of a piecewise linear ``V``: the ends of each
+    ramp). ``V X`` is the vibration in the band; the sum is the remainder: a random walk with one step per
+    kink, constant between them, independent from kink to kink (``D`` forgets itself in a fraction of a
+    second, the kinks are seconds apart), of per-axis variance ``sigma_D^2 sum_j Delta dV_j^2``
+    (``sigma_D`` :func:`vibration_displacement_rms`; the body axes' equal variances make the ENU ones
+    equal). No aiding sees it and the reference position does not carry it.
+
+    Parameters
+    ----------
+    ref : mwd.kinematics.Reference
+        The run's reference (``n + 1`` samples).
+    environment : mwd.sensors.Environment
+    terms : sequence of str
+        The sensor error terms; without ``vibration`` the remainder is zero.
+
+    Returns
+    -------
+    (n + 1,) array
+        The variance per ENU axis at each reference sample (m^2/s^2).
+    """
+    from .sensors import vibration_level  # noqa: PLC0415
+
+    n1 = len(ref.t)
+    if "vibration" not in terms or not (environment.vibration_drilling or environment.vibration_stationary):
+        return np.zeros(n1)
+    dt = float(ref.t[1] - ref.t[0])
+    V = vibration_level(ref, environment)
+    slope = np.diff(V) / dt
+    kink = np.diff(slope, prepend=0.0)  # at sample k + 1 the slope of (k, k + 1) less that of (k - 1, k)
+    s_D = vibration_displacement_rms(environment.vibration_band, 1.0 / dt)
+    return np.r_[0.0, s_D ** 2 * np.cumsum(kink ** 2)]
+
+
+def consider_vibration_remainder(est, variance):
+    """The estimates with the vibration velocity's slow remainder "considered" in the velocity covariance.
+
+    The velocity truth of a vibrating tool (``velocity_truth: vibrating``) carries the remainder of
+    :func:`vibration_remainder_variance`. At rest the filter's velocity does not: the ZUPTs (a few mm/s)
+    hold it to the mean path within a few epochs (and must: the reference position does not move with the
+    remainder). While drilling it does: the MD-rate velocities, as noisy as the vibration (some 5 cm/s),
+    hardly pull the estimate off the strapdown solution, which integrates the remainder as the truth does.
+    As with the MD error (:func:`mwd.filters.consider_md_error`; Schmidt 1966, Brown and Hwang 2012, §7.6)
+    its variance where the filter does not follow it is added to the velocity covariance the filter
+    reports, ``P_vel + sigma_r^2 I`` (:func:`mwd.scenarios.run` gives the variance at the rest epochs and
+    zero while drilling); the estimates, and so every error and RMS, are unchanged.
+
+    Parameters
+    ----------
+    est : mwd.filters.Estimates
+    variance : (n,) array
+        The remainder's per-axis variance at the estimates' epochs (m^2/s^2).
+
+    Returns
+    -------
+    mwd.filters.Estimates
+        A copy with ``sigma`` (and ``cov``, when kept) of the velocity states changed.
+    """
+    from dataclasses import replace  # noqa: PLC0415
+
+    var = np.asarray(variance, float)
+    if var.shape != (len(est.t),) or not np.all(np.isfinite(var) & (var >= 0)):
+        raise ValueError(f"consider_vibration_remainder: variance of shape {var.shape} must be ({len(est.t)},), "
+                         "finite and not negative")
+    sigma = est.sigma.copy()
+    sigma[:, VEL] = np.sqrt(sigma[:, VEL] ** 2 + var[:, None])
+    cov = None
+    if est.cov is not None:
+        cov = est.cov.copy()
+        i = np.arange(VEL.start, VEL.stop)
+        cov[:, i, i] += var[:, None]
+    return replace(est, sigma=sigma, cov=cov)

@@ -35,7 +35,7 @@ first-order Gauss-Markov error of its own standard deviation and correlation
 time (an infinite one: a random constant) that the update kinds see
 linearly, ``z = h(x) + G a``, through a sensitivity table ``G`` (n, K,
 MAX_ROWS, A) per epoch and kind; a state can be reset at given epochs (its
-transition factor 0 there: a new, independent value). Two users:
+transition factor 0 there: a new, independent value). Three users:
 
 * ``FilterConfig.md_error_state``: the rig's MD error, a Gauss-Markov error
   of the aiding's ``md_sigma`` and ``md_corr_time`` in the station, CUPT and
@@ -45,10 +45,14 @@ transition factor 0 there: a new, independent value). Two users:
   body axes (the drill string's interference and the magnetometer biases,
   nT), a random constant per bottom-hole assembly, in the heading updates
   through the heading's gradient with respect to the readings
-  (:func:`mwd.interference.interference_state_table`).
+  (:func:`mwd.interference.interference_state_table`);
+* ``FilterConfig.heading_bias_state``: the error the magnetometer headings
+  of one stop share, a random constant new at each stop, in the stationary
+  heading updates (:func:`mwd.updates.heading_bias_table`).
 
-Both can be on together (the MD error first); :attr:`Estimates.aug` holds
-every augmented state, ``sigma`` keeps the 15 navigation states.
+They can be on together (the MD error first, the heading bias last);
+:attr:`Estimates.aug` holds every augmented state, ``sigma`` keeps the 15
+navigation states.
 
 A covariance that stops being positive definite raises
 :class:`FilterDivergence` naming the time and the update; nothing is
@@ -68,7 +72,8 @@ from .aiding import Measurements
 from .smoother import ForwardMoments, cross_covariance
 from .strapdown import propagate_batch
 from .units import wrap_pi
-from .updates import KIND_NAMES, MAX_ROWS, N_KINDS, md_state_table, origin_frame, tabulate, updates_at
+from .updates import (KIND_NAMES, MAX_ROWS, N_KINDS, heading_bias_table, md_state_table, origin_frame, tabulate,
+                      updates_at)
 
 #: names of the 15 error states, in order
 STATE_NAMES = ("pos_e", "pos_n", "pos_u", "vel_e", "vel_n", "vel_u", "att_e", "att_n", "att_u",
@@ -79,6 +84,8 @@ POS, VEL, ATT, BG, BA = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), sli
 MD_STATE = "md"
 #: the names of the interference states, body x, y (the tool axis), z
 INTERFERENCE_STATES = ("interference_x", "interference_y", "interference_z")
+#: the name of the heading-bias state (``FilterConfig.heading_bias_state``)
+HEADING_BIAS_STATE = "heading_bias"
 #: ``FilterConfig.interference_state``: the body axes each choice carries
 INTERFERENCE_AXES = {"off": (), "axial": (1,), "body": (0, 1, 2)}
 
@@ -181,6 +188,16 @@ class FilterConfig:
     interference_state: str = "off"
     #: prior standard deviation of each interference state (nT)
     interference_sigma: float = 500.0
+    #: carry the error the magnetometer headings of one stop share as a random-constant state, new at each stop,
+    #: in the stationary heading updates (:func:`mwd.updates.heading_bias_table`)
+    heading_bias_state: bool = False
+    #: with ``heading_bias_state``: the white noise of an epoch's averaged readings (standard deviations per axis:
+    #: magnetometers in nT, accelerometers in m/s^2), all the heading updates keep as their own noise
+    heading_white: tuple = (0.0, 0.0)
+    #: add the variance of the vibration velocity's slow remainder, which the vibrating velocity truth carries and
+    #: no aiding sees, to the velocity covariance reported at rest
+    #: (:func:`mwd.consistency.consider_vibration_remainder`)
+    consider_vibration: bool = False
 
     def __post_init__(self):
         if not isinstance(self.md_error_state, bool):
@@ -191,6 +208,13 @@ class FilterConfig:
         s = self.interference_sigma
         if isinstance(s, bool) or not isinstance(s, (int, float)) or not (math.isfinite(s) and s > 0):
             raise ValueError(f"interference_sigma: {s!r} nT must be a positive number")
+        if not isinstance(self.consider_vibration, bool):
+            raise ValueError(f"consider_vibration: {self.consider_vibration!r} must be true or false")
+        if not isinstance(self.heading_bias_state, bool):
+            raise ValueError(f"heading_bias_state: {self.heading_bias_state!r} must be true or false")
+        if len(self.heading_white) != 2 or not all(math.isfinite(w) and w >= 0 for w in self.heading_white):
+            raise ValueError(f"heading_white: {self.heading_white!r} must be two standard deviations (nT, m/s^2), "
+                             "not negative")
         if self.md_error_state and self.consider_md_error != "off":
             raise ValueError(f"md_error_state: with consider_md_error {self.consider_md_error!r} the MD error "
                              "would count twice; set consider_md_error off")
@@ -739,7 +763,7 @@ def run_filter(filt, imu, meas: Measurements, origin, k_start: int, progress=Non
     table = tabulate(meas, epochs, meas.config)
     n_aug = len(filt.aug)
     if n_aug:
-        table, aug_g, aug_reset = augmented_table(filt.aug.names, table, meas, epochs)
+        table, aug_g, aug_reset = augmented_table(filt.aug.names, table, meas, epochs, filt.cfg)
         out_aug = np.empty((n, 2 * n_aug))
     ns = filt.P.shape[0]
     out_q = np.empty((n, 4))
@@ -821,25 +845,32 @@ def _aug_setup(filt, meas):
     cfg = filt.cfg
     md = bool(getattr(cfg, "md_error_state", False))
     axes = INTERFERENCE_AXES[getattr(cfg, "interference_state", "off")]
-    if not (md or axes):
+    hb = bool(getattr(cfg, "heading_bias_state", False))
+    if not (md or axes or hb):
         return
     if not hasattr(filt, "aug"):
-        key, what = ("md_error_state", "MD error state") if md else ("interference_state", "interference states")
+        key, what = ("md_error_state", "MD error state") if md else ("interference_state", "interference states") \
+            if axes else ("heading_bias_state", "heading-bias state")
         raise ValueError(f"{key}: the {filt.name} filter has no {what} (ukf and ekf have)")
     if md and filt.aug.index(MD_STATE) is None:
         filt.augment_md(meas.config.md_sigma, meas.config.md_corr_time)
     names = tuple(INTERFERENCE_STATES[a] for a in axes)
     if axes and filt.aug.index(names[0]) is None:
         filt.augment(names, [cfg.interference_sigma] * len(names), [math.inf] * len(names))
+    if hb and filt.aug.index(HEADING_BIAS_STATE) is None:  # in units of the aiding's heading sigma (rad)
+        filt.augment((HEADING_BIAS_STATE,), [meas.config.heading_sigma], [math.inf])
 
 
-def augmented_table(names, table, meas, epochs):
+def augmented_table(names, table, meas, epochs, fcfg=None):
     """The updates of ``table`` for a filter with the augmented states ``names``, and their sensitivities.
 
     Each state's provider: the MD error, :func:`mwd.updates.md_state_table`
     (which also takes the MD part out of the station and CUPT noise); the
     interference states, :func:`mwd.interference.interference_state_table`
-    (heading rows, reset at each new bottom-hole assembly).
+    (heading rows, reset at each new bottom-hole assembly); the heading bias,
+    :func:`mwd.updates.heading_bias_table` (stationary heading rows, reset at
+    each stop; their noise the white part, from ``fcfg.heading_white`` of the
+    filter's :class:`FilterConfig`).
 
     Returns
     -------
@@ -864,7 +895,11 @@ def augmented_table(names, table, meas, epochs):
         for k in itf:
             G[..., k] = g[..., INTERFERENCE_STATES.index(names[k])]
             reset[:, k] = r
-    unknown = [name for name in names if name != MD_STATE and name not in INTERFERENCE_STATES]
+    if HEADING_BIAS_STATE in names:
+        k = names.index(HEADING_BIAS_STATE)
+        white = (0.0, 0.0) if fcfg is None else fcfg.heading_white
+        table, G[..., k], reset[:, k] = heading_bias_table(table, meas, epochs, meas.config, white)
+    unknown = [name for name in names if name not in (MD_STATE, HEADING_BIAS_STATE) and name not in INTERFERENCE_STATES]
     if unknown:
         raise ValueError(f"augmented states: no sensitivity table for {unknown[0]!r}")
     return table, G, reset
@@ -909,7 +944,7 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     aug_g = np.zeros((0, N_KINDS, MAX_ROWS, 0))
     aug_reset = np.zeros((0, 0), np.bool_)
     if n_aug:
-        tab, aug_g, aug_reset = augmented_table(aug.names, tab, meas, epochs)
+        tab, aug_g, aug_reset = augmented_table(aug.names, tab, meas, epochs, fc)
     aug.x = np.ascontiguousarray(aug.x, dtype=float)
     aug_start = aug.x.copy()
     out_aug = np.empty((n, 2 * n_aug))

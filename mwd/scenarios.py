@@ -45,6 +45,11 @@ File format (YAML, units in the key names; see ``data/scenarios/case1.yaml``)::
         interference_state (off|axial|body: the magnetometers' additive error along the tool axis, or in all three
         body axes, as random-constant filter states per BHA seen by the heading updates,
         mwd.interference.interference_state_table; default off), interference_sigma_nT (their prior sigma, 500)
+        heading_bias_state (true: the error a stop's magnetometer headings share a random-constant filter state,
+        new at each stop, mwd.updates.heading_bias_table; the headings keep the white noise the sensor model
+        gives an epoch's readings, mwd.consistency.heading_white_noise; default false), consider_vibration (true:
+        the variance of the vibration velocity's slow remainder, which the vibrating velocity truth carries, added
+        to the reported velocity covariance, mwd.consistency.consider_vibration_remainder; default false)
     shock_detection: enabled, gate, probability, guard_s, assumed_peak_g (mwd.shocks; all off by default)
     magnetics (optional, :func:`mwd.interference.magnetics_from_node`): interference: {axial_nT,
         cross_nT [x, z], changes: [{at_s | at_station, axial_nT, cross_nT}]}, reference: {model (igrf|none),
@@ -77,7 +82,7 @@ import numpy as np
 import pandas as pd
 
 from . import aiding, alignment, attitude, earth, filters, imu, kinematics, magnetics, metrics, plan_file, planning
-from . import choices, reduced
+from . import choices, consistency, reduced
 from . import heading, interference, sensors, shocks, smoother, strapdown, survey_mode
 from .config import Node, read_yaml
 from .paths import DATA_DIR
@@ -99,7 +104,8 @@ _SECTIONS = {
                "station_coordinates", "heading_error"),
     "initial": ("position_error_m", "velocity_error_mps", "alignment_s"),
     "filter": ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_vel", "q_att", "q_bg",
-               "q_ba", "q_pos", "alpha", "q_att_rest", "interference_state", "interference_sigma_nT"),
+               "q_ba", "q_pos", "alpha", "q_att_rest", "interference_state", "interference_sigma_nT",
+               "heading_bias_state", "consider_vibration"),
     "shock_detection": ("enabled", "gate", "probability", "guard_s", "assumed_peak_g"),
 }
 #: what the velocity errors are taken against (:attr:`Scenario.velocity_truth`)
@@ -345,14 +351,18 @@ def scenario_from_dict(d, source="scenario") -> Scenario:
     if fn["from_sensors"].boolean(False):  # the unit's own noise and biases instead of Table 5-1's filter
         fcfg = filters.config_from_sensors(model, env, fcfg)
     flags = ("from_sensors", "consider_md_error", "md_error_state", "rotation_noise", "q_att_rest",
-             "interference_state", "interference_sigma_nT")
+             "interference_state", "interference_sigma_nT", "heading_bias_state", "consider_vibration")
     with fn.reported():
         fcfg = replace(fcfg, **_given(**{k: fn[k].number(None, positive=True) for k in fn.keys() if k not in flags}),
                        **_given(consider_md_error=fn["consider_md_error"].choice(("off", "add", "floor"), None),
                                 md_error_state=fn["md_error_state"].boolean(None),
                                 interference_state=fn["interference_state"].choice(
                                     tuple(filters.INTERFERENCE_AXES), None),
-                                interference_sigma=fn["interference_sigma_nT"].number(None, positive=True)))
+                                interference_sigma=fn["interference_sigma_nT"].number(None, positive=True),
+                                consider_vibration=fn["consider_vibration"].boolean(None)))
+        if fn["heading_bias_state"].boolean(False):  # the headings' own noise from the sensor model
+            fcfg = replace(fcfg, heading_bias_state=True, heading_white=consistency.heading_white_noise(
+                model, env, terms, sched.rate_hz, acfg.update_rate))
     if gcomp is not None and gcomp.process_noise and gcomp.residual > 0:
         # the residual drift over the drilling between two heading fixes: a turn window, or a whole stand
         gap = (acfg.hwd_turns * 2 * math.pi / sched.toolface_rate if acfg.heading_while_drilling
@@ -642,6 +652,10 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         est = filters.consider_md_error(est, scn.aiding.md_sigma, floor=consider == "floor")
         if not (full_cov or smooth):
             est = replace(est, cov=None)
+    if scn.filter.consider_vibration:  # the remainder at each rest epoch's last reference sample
+        var = consistency.vibration_remainder_variance(ref, scn.environment, scn.terms)
+        k = np.searchsorted(ref.t, est.t - 1e-9)
+        est = consistency.consider_vibration_remainder(est, np.where(ref.mode[k] == kinematics.DRILLING, 0.0, var[k]))
     timings["filter"] = time.perf_counter() - t0
     err = epoch_errors(ref, est, vibration_truth(scn, measured))
     log = shock_log(spans, measured, est) if det.active else None

@@ -79,7 +79,7 @@ from ._kernels.units import wrap_2pi as _wrap_2pi
 from .aiding import Measurements, mcm_position_sigma
 from .kinematics import DRILLING
 from .survey import direction_nev, dogleg, ratio_factor
-from .units import wrap_2pi
+from .units import wrap_2pi, wrap_pi
 
 #: most rows of one update kind
 MAX_ROWS = 3
@@ -685,3 +685,97 @@ def md_state_table(table: EpochTable, meas: Measurements, epochs, cfg):
     ve = table.avail[:, VELOCITY]
     G[ve, VELOCITY, 1 if table.rows[VELOCITY] == 3 else 0] = -1.0 / cfg.md_corr_time
     return EpochTable(table.avail, table.z, r, aux, table.rows, table.angles), G
+
+
+# --------------------------------------------------------------------------
+# the error a stop's headings share as a filter state
+# --------------------------------------------------------------------------
+
+def heading_bias_table(table: EpochTable, meas: Measurements, epochs, cfg, white):
+    r"""The stationary heading updates for a filter that carries the error a stop's headings share, and the resets.
+
+    The magnetometer headings of one stop (``heading_mode="epoch"``) share
+    one error ``b``: the magnetometers' biases and scale factors and the
+    accelerometers' constant errors, which tilt the computed frame, act on
+    the same attitude and field in every second of the stop. As a filter
+    state (:class:`mwd.filters.Augmentation`) ``b`` is a random constant,
+    new at each stop (its transition factor 0 at the first epoch of each new
+    ``meas.station_id``), of the stop's heading standard deviation
+    ``sigma_s`` (``meas.heading_sigma``, from the sensor model with
+    ``heading_sigma_from_sensors``, else ``cfg.heading_sigma``):
+
+    .. math:: z = h(x) + b + w = h(x) + g\,a, \quad g = \sigma_s / \sigma_0
+
+    with the state ``a = b \sigma_0 / \sigma_s`` of the fixed prior
+    ``sigma_0 = cfg.heading_sigma``, so that one state serves stops of
+    different ``sigma_s``. What is left, ``w``, is the white noise of the
+    epoch's averaged readings: ``white`` = (magnetometers in nT,
+    accelerometers in m/s^2, per axis) through the heading's gradients at the
+    epoch's readings (:func:`mwd.interference.heading_gradient`, and central
+    differences of :func:`mwd.interference.heading` in the specific force),
+    ``var w = |J_B|^2 white_B^2 + |J_f|^2 white_f^2``. That variance replaces
+    the tabulated one (which with ``heading_per_stop`` spreads the shared
+    error over the stop's headings). The headings while drilling
+    (``heading_while_drilling``) keep theirs and do not see ``b``.
+
+    Parameters
+    ----------
+    table : EpochTable
+        :func:`tabulate` of ``meas`` at ``epochs`` for ``cfg``.
+    meas : mwd.aiding.Measurements
+        With the epoch readings ``epoch_f_b``, ``epoch_B_b``.
+    epochs : (n,) int array
+    cfg : mwd.aiding.AidingConfig
+    white : (float, float)
+        Standard deviations of an epoch's averaged magnetometer (nT) and
+        accelerometer (m/s^2) readings, per axis; not both zero.
+
+    Returns
+    -------
+    EpochTable
+        A copy of ``table`` with the stationary heading rows' noise the white part.
+    (n, K, MAX_ROWS) array
+        ``g`` (dimensionless) on the stationary heading rows, zero elsewhere.
+    (n,) bool array
+        The epochs at which a new stop's error starts.
+    """
+    from .interference import heading, heading_gradient  # noqa: PLC0415
+
+    epochs = np.asarray(epochs, dtype=np.int64)
+    n = epochs.size
+    if cfg.heading_mode != "epoch":
+        raise ValueError(f"heading_bias_state: heading_mode {cfg.heading_mode!r} gives one heading per stop, which "
+                         "carries the stop's error alone; the state needs heading_mode 'epoch'")
+    w_B, w_f = (float(w) for w in white)
+    if not (w_B > 0 or w_f > 0):
+        raise ValueError(f"heading_bias_state: heading_white {tuple(white)!r} leaves the headings no noise of their "
+                         "own; give the readings' white noise (nT, m/s^2)")
+    if meas.epoch_f_b is None or meas.epoch_B_b is None:
+        raise ValueError("heading_bias_state: the measurements carry no epoch readings "
+                         "(mwd.aiding.make_measurements keeps them)")
+    G = np.zeros((n, N_KINDS, MAX_ROWS))
+    r = table.r.copy()
+    drilling = (np.asarray(meas.mode) == DRILLING)[epochs]
+    on = table.avail[:, HEADING] & ~drilling
+    stop = np.asarray(meas.station_id)[epochs]
+    sigma0 = float(cfg.heading_sigma)
+    if on.any():
+        sig = np.full(n, sigma0) if meas.heading_sigma is None else \
+            np.asarray(meas.heading_sigma, float)[np.clip(stop, 0, None)]
+        G[on, HEADING, 0] = sig[on] / sigma0
+        f = np.asarray(meas.epoch_f_b, float)[epochs][on]
+        B = np.asarray(meas.epoch_B_b, float)[epochs][on]
+        vi = cfg.vertical_inclination
+        J_B = heading_gradient(f, B, vi)
+        h0, _ = heading(f, B, vi)
+        J_f = np.empty_like(f)
+        step = 1e-4
+        for i in range(3):
+            d = np.zeros(3)
+            d[i] = step
+            hp, _ = heading(f + d, B, vi)
+            hm, _ = heading(f - d, B, vi)
+            J_f[:, i] = 0.5 * (wrap_pi(hp - h0) - wrap_pi(hm - h0)) / step
+        r[on, HEADING, 0] = np.sum(J_B**2, axis=1) * w_B**2 + np.sum(J_f**2, axis=1) * w_f**2
+    reset = np.r_[False, stop[1:] != stop[:-1]]
+    return EpochTable(table.avail, table.z, r, table.aux, table.rows, table.angles), G, reset

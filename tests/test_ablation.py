@@ -133,3 +133,21 @@ def test_attitude_noise_at_rest_only_lowers_the_rest_epochs():
     g = base.model.gyro
     assert q == pytest.approx(g.white_noise * (1 + g.vibration_noise * base.environment.vibration_stationary))
     assert q < base.filter.q_att
+
+
+def test_adding_to_the_cache_keeps_the_old_jobs_byte_for_byte(tmp_path):
+    """write_results(add=True) with no new job rewrites the cache to the same bytes: its old jobs are kept as read."""
+    import shutil
+
+    from mwd.paths import DATA_DIR
+
+    src = DATA_DIR / "results"
+    for f in (ablation.TABLE_FILE, ablation.DRAWS_FILE, ablation.EPOCHS_FILE):
+        shutil.copy(src / f, tmp_path / f)
+    old = ablation.read_results(tmp_path)
+    first, last = old.meta["seeds"].split("-")
+    ablation.write_results({}, range(int(first), int(last) + 1), tmp_path, add=True)
+    for f in (ablation.TABLE_FILE, ablation.DRAWS_FILE, ablation.EPOCHS_FILE):
+        assert (tmp_path / f).read_bytes() == (src / f).read_bytes(), f
+    with pytest.raises(ValueError, match="seeds '1-30', the new jobs' '1-20'"):
+        ablation.write_results({}, range(1, 21), tmp_path, add=True)

@@ -13,8 +13,12 @@ discusses (``--seeds 1-30 --ablations baseline,heading_white,vibration_remainder
 no_g_sensitivity,heading_station,attitude_rest_noise,no_vibration``): about 2.5 h with one worker on
 the shared machine it was made on.
 
+With ``--add`` the jobs already in the cache that this run does not make are kept (the same seeds, package
+version and scenario hashes: :func:`mwd.ablation.write_results`), so new ablations join it without the old ones
+being rerun.
+
 Usage: ``python tools/results_consistency.py [--cases case1_consistent_md,case3_consistent_md]
-[--ablations baseline,heading_white,...] [--seeds 1-50] [--work FOLDER] [--workers 1] [--write-only]``
+[--ablations baseline,heading_white,...] [--seeds 1-50] [--work FOLDER] [--workers 1] [--no-write] [--add]``
 """
 from __future__ import annotations
 
@@ -40,6 +44,8 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", default=None, help="folder of the three CSV files (default data/results)")
     p.add_argument("--no-write", action="store_true", help="run the draws, print the shares, write nothing")
+    p.add_argument("--add", action="store_true", help="keep the cached jobs these ablations do not rerun "
+                   "(the same seeds, package version and scenarios)")
     args = p.parse_args(argv)
     names = args.ablations.split(",")
     bad = [n for n in names if n not in ablation.ABLATIONS]
@@ -61,7 +67,7 @@ def main(argv=None):
             print(f"{case} {name}: {len(draws)} draws in {time.time() - t0:.0f} s; inside % "
                   + ", ".join(f"{g} {v:.1f}" for g, v in shares.items()), flush=True)
     if not args.no_write:
-        path = ablation.write_results(jobs, args.seeds, args.out)
+        path = ablation.write_results(jobs, args.seeds, args.out, add=args.add)
         print(f"written {path}")
     return 0
 
