@@ -19,8 +19,9 @@ again:
   fix, where one works. Three are the remedies the consistent scenarios with
   them (``case1_consistent_hb``, ``case3_consistent_hb``) carry: the
   heading-bias state per stop (``heading_bias_state``, one state more), the
-  vibration velocity's slow remainder considered in the reported velocity
-  covariance (``vibration_consider``) and the attitude noise at rest
+  vibration velocity in the filter (``vibration_consider``: its slow
+  remainder considered in the velocity covariance reported at rest, the ZUPT
+  sigma of the stationary vibration) and the attitude noise at rest
   (``attitude_rest_noise``); ``remedies`` is the three together.
 
 :func:`run` makes the draws (:func:`mwd.montecarlo.run_job`, resumable: one
@@ -108,9 +109,9 @@ ABLATIONS = {a.name: a for a in (
     Ablation("heading_bias_state", "filter", "the error a stop's magnetometer headings share a filter state, new "
              "at each stop; the headings keep their white noise (filter.heading_bias_state)",
              lambda scn: with_heading_bias(scn)),
-    Ablation("vibration_consider", "filter", "the vibration velocity's slow remainder considered in the reported "
-             "velocity covariance (filter.consider_vibration)",
-             lambda scn: replace(scn, filter=replace(scn.filter, consider_vibration=True))),
+    Ablation("vibration_consider", "filter", "the vibration velocity's slow remainder considered in the velocity "
+             "covariance reported at rest (filter.consider_vibration), the ZUPT sigma of the stationary vibration",
+             lambda scn: with_vibration_velocity(scn)),
     Ablation("remedies", "filter", "the filter remedies together: the heading-bias state, the remainder "
              "considered, the attitude noise at rest, the ZUPT sigma of the stationary vibration",
              lambda scn: remedied(scn)),
@@ -128,13 +129,18 @@ def quiet_zupt_sigma(scn):
     return min(vibration_velocity_rms(env.vibration_stationary, env.vibration_band), scn.aiding.zupt_sigma)
 
 
+def with_vibration_velocity(scn):
+    """``scn`` with the vibration velocity in the filter: its slow remainder considered at rest
+    (``filter.consider_vibration``) and the ZUPT sigma of the stationary vibration (:func:`quiet_zupt_sigma`)."""
+    return replace(scn, filter=replace(scn.filter, consider_vibration=True),
+                   aiding=replace(scn.aiding, zupt_sigma=quiet_zupt_sigma(scn)))
+
+
 def remedied(scn):
     """``scn`` with the heading-bias state (:func:`with_heading_bias`), the vibration remainder considered
     (``filter.consider_vibration``), the attitude noise at rest (:func:`quiet_attitude_noise`) and the ZUPT
     sigma of the stationary vibration (:func:`quiet_zupt_sigma`)."""
-    scn = with_heading_bias(scn)
-    return replace(scn, filter=replace(scn.filter, consider_vibration=True), q_att_rest=quiet_attitude_noise(scn),
-                   aiding=replace(scn.aiding, zupt_sigma=quiet_zupt_sigma(scn)))
+    return replace(with_vibration_velocity(with_heading_bias(scn)), q_att_rest=quiet_attitude_noise(scn))
 
 
 def with_heading_bias(scn):

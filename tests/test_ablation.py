@@ -27,6 +27,15 @@ def test_each_ablation_changes_its_own_switch_only():
     assert ablation.ablated(base, "no_g_sensitivity").terms == tuple(t for t in base.terms if t != "g_sensitivity")
     assert ablation.ablated(base, "heading_white").aiding == replace(base.aiding, heading_error="white")
     assert ablation.ablated(base, "vibration_remainder").velocity_truth == "vibrating_band"
+    hb = ablation.ablated(base, "heading_bias_state").filter
+    assert hb == replace(base.filter, heading_bias_state=True, heading_white=hb.heading_white)
+    vib = ablation.ablated(base, "vibration_consider")
+    assert vib.filter == replace(base.filter, consider_vibration=True)
+    assert vib.aiding == replace(base.aiding, zupt_sigma=ablation.quiet_zupt_sigma(base)) and vib.aiding.zupt_sigma < 2e-3
+    # the remedied scenario files are the ablation "remedies" of the consistent ones
+    for c in ablation.CASES:
+        assert montecarlo.scenario_hash(scenarios.load_scenario(c.replace("_md", "_hb"))) == \
+            montecarlo.scenario_hash(ablation.ablated(scenarios.load_scenario(c), "remedies"))
     # the switches' defaults are today's scenarios: the case files parse to their old hashes (bit-identity)
     assert base.aiding.heading_error == "sensors" and aiding.AidingConfig().heading_error == "sensors"
     with pytest.raises(ValueError, match="ablation: 'nope'"):
@@ -96,7 +105,8 @@ def test_the_cache_is_current_and_complete(cache):
     jobs = set(zip(cache.table.case, cache.table.ablation))
     # every case under the baseline and the ablations chapter 5 part 4 discusses
     discussed = ("baseline", "vibration_remainder", "no_vibration", "heading_white", "no_g_sensitivity",
-                 "heading_station", "from_sensors", "attitude_rest_noise")
+                 "heading_station", "from_sensors", "attitude_rest_noise", "heading_bias_state", "vibration_consider",
+                 "remedies")
     assert {(c, n) for c in ablation.CASES for n in discussed} <= jobs
     assert (cache.draws.groupby(["case", "ablation"]).size() == cache.runs).all()
     assert cache.draws.positive_definite.all()

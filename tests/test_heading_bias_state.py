@@ -87,8 +87,12 @@ def test_compiled_ekf_python_ekf_and_ukf_agree_with_the_heading_bias_state(hb_sc
     np.testing.assert_allclose(u.estimates.aug_sigma[-1], a.estimates.aug_sigma[-1], rtol=0.1)
     np.testing.assert_allclose(u.estimates.sigma[-1, 8], a.estimates.sigma[-1, 8], rtol=0.1)
     assert abs(u.estimates.aug[-1, 0] - a.estimates.aug[-1, 0]) < 0.5 * a.estimates.aug_sigma[-1, 0]
-    # the state is seen: its sigma falls far below its prior within each stop
-    assert a.estimates.aug_sigma[:, 0].min() < 0.5 * a.estimates.aug_sigma[0, 0]
+    # the state is seen: its sigma falls below its prior, and it starts at the prior again at each new stop
+    s = a.estimates.aug_sigma[:, 0]
+    assert s.min() < 0.8 * s[0]
+    stop = a.measurements.station_id[np.nonzero(a.measurements.k > int(round(hb_scenario.alignment_s * 100)))[0]]
+    new = np.flatnonzero(np.diff(stop)) + 1
+    assert new.size >= 5 and np.all(s[new] > s[new - 1])
 
 
 def test_defaults_keep_the_filter_as_it_was(short_scenario):

@@ -90,7 +90,8 @@ def test_considering_the_remainder_changes_the_reported_velocity_covariance_only
     keep[filters.VEL] = False
     np.testing.assert_array_equal(a.estimates.sigma[:, keep], b.estimates.sigma[:, keep])
     i = np.arange(3, 6)
-    np.testing.assert_allclose(b.estimates.cov[:, i, i] - a.estimates.cov[:, i, i], var[:, None], atol=1e-18)
+    np.testing.assert_allclose(b.estimates.cov[:, i, i] - a.estimates.cov[:, i, i], np.repeat(var[:, None], 3, axis=1),
+                               atol=1e-18)
     with pytest.raises(ValueError, match="consider_vibration_remainder: variance of shape"):
         consistency.consider_vibration_remainder(a.estimates, np.zeros(3))
     with pytest.raises(ValueError, match="consider_vibration: 'yes' must be true or false"):

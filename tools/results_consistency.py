@@ -10,8 +10,9 @@ lines naming the package version, the seeds and each job's scenario hash.
 With the compiled EKF a draw takes some 6 s (Case 1) and 4 s (Case 3) on one idle core, several
 times that on a loaded one. The cache holds 30 draws of each case under the ablations the chapter
 discusses (``--seeds 1-30 --ablations baseline,heading_white,vibration_remainder,from_sensors,
-no_g_sensitivity,heading_station,attitude_rest_noise,no_vibration``): about 2.5 h with one worker on
-the shared machine it was made on.
+no_g_sensitivity,heading_station,attitude_rest_noise,no_vibration``: about 2.5 h with one worker on
+the shared machine it was made on; then the remedies, ``--add --ablations remedies,heading_bias_state,
+vibration_consider``: some 30 min).
 
 With ``--add`` the jobs already in the cache that this run does not make are kept (the same seeds, package
 version and scenario hashes: :func:`mwd.ablation.write_results`), so new ablations join it without the old ones
