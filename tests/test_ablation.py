@@ -31,7 +31,8 @@ def test_each_ablation_changes_its_own_switch_only():
     assert hb == replace(base.filter, heading_bias_state=True, heading_white=hb.heading_white)
     vib = ablation.ablated(base, "vibration_consider")
     assert vib.filter == replace(base.filter, consider_vibration=True)
-    assert vib.aiding == replace(base.aiding, zupt_sigma=ablation.quiet_zupt_sigma(base)) and vib.aiding.zupt_sigma < 2e-3
+    assert vib.aiding == replace(base.aiding, zupt_sigma=ablation.quiet_zupt_sigma(base))
+    assert vib.aiding.zupt_sigma < base.aiding.zupt_sigma
     # the remedied scenario files are the ablation "remedies" of the consistent ones
     for c in ablation.CASES:
         assert montecarlo.scenario_hash(scenarios.load_scenario(c.replace("_md", "_hb"))) == \
