@@ -241,7 +241,7 @@ def vibration_displacement_rms(band, rate_hz):
     The vibration force of :func:`mwd.sensors.corrupt` is white noise through the band's fourth-order
     Butterworth band-pass filter (``band`` (low, high) Hz, at the IMU rate ``rate_hz``), scaled to unit RMS;
     its displacement is its double integral, of variance ``int S(f) / (2 pi f)^4 df`` over the one-sided
-    spectrum ``S`` (the filter's power response, computed with :func:`scipy.signal.sosfreqz`).
+    spectrum ``S`` (the filter's power response, computed with ``scipy.signal.sosfreqz``).
     """
     from scipy import signal  # noqa: PLC0415
 
