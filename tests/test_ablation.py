@@ -27,6 +27,16 @@ def test_each_ablation_changes_its_own_switch_only():
     assert ablation.ablated(base, "no_g_sensitivity").terms == tuple(t for t in base.terms if t != "g_sensitivity")
     assert ablation.ablated(base, "heading_white").aiding == replace(base.aiding, heading_error="white")
     assert ablation.ablated(base, "vibration_remainder").velocity_truth == "vibrating_band"
+    hb = ablation.ablated(base, "heading_bias_state").filter
+    assert hb == replace(base.filter, heading_bias_state=True, heading_white=hb.heading_white)
+    vib = ablation.ablated(base, "vibration_consider")
+    assert vib.filter == replace(base.filter, consider_vibration=True)
+    assert vib.aiding == replace(base.aiding, zupt_sigma=ablation.quiet_zupt_sigma(base))
+    assert vib.aiding.zupt_sigma < base.aiding.zupt_sigma
+    # the remedied scenario files are the ablation "remedies" of the consistent ones
+    for c in ablation.CASES:
+        assert montecarlo.scenario_hash(scenarios.load_scenario(c.replace("_md", "_hb"))) == \
+            montecarlo.scenario_hash(ablation.ablated(scenarios.load_scenario(c), "remedies"))
     # the switches' defaults are today's scenarios: the case files parse to their old hashes (bit-identity)
     assert base.aiding.heading_error == "sensors" and aiding.AidingConfig().heading_error == "sensors"
     with pytest.raises(ValueError, match="ablation: 'nope'"):
@@ -96,7 +106,8 @@ def test_the_cache_is_current_and_complete(cache):
     jobs = set(zip(cache.table.case, cache.table.ablation))
     # every case under the baseline and the ablations chapter 5 part 4 discusses
     discussed = ("baseline", "vibration_remainder", "no_vibration", "heading_white", "no_g_sensitivity",
-                 "heading_station", "from_sensors", "attitude_rest_noise")
+                 "heading_station", "from_sensors", "attitude_rest_noise", "heading_bias_state", "vibration_consider",
+                 "remedies")
     assert {(c, n) for c in ablation.CASES for n in discussed} <= jobs
     assert (cache.draws.groupby(["case", "ablation"]).size() == cache.runs).all()
     assert cache.draws.positive_definite.all()
@@ -133,3 +144,21 @@ def test_attitude_noise_at_rest_only_lowers_the_rest_epochs():
     g = base.model.gyro
     assert q == pytest.approx(g.white_noise * (1 + g.vibration_noise * base.environment.vibration_stationary))
     assert q < base.filter.q_att
+
+
+def test_adding_to_the_cache_keeps_the_old_jobs_byte_for_byte(tmp_path):
+    """write_results(add=True) with no new job rewrites the cache to the same bytes: its old jobs are kept as read."""
+    import shutil
+
+    from mwd.paths import DATA_DIR
+
+    src = DATA_DIR / "results"
+    for f in (ablation.TABLE_FILE, ablation.DRAWS_FILE, ablation.EPOCHS_FILE):
+        shutil.copy(src / f, tmp_path / f)
+    old = ablation.read_results(tmp_path)
+    first, last = old.meta["seeds"].split("-")
+    ablation.write_results({}, range(int(first), int(last) + 1), tmp_path, add=True)
+    for f in (ablation.TABLE_FILE, ablation.DRAWS_FILE, ablation.EPOCHS_FILE):
+        assert (tmp_path / f).read_bytes() == (src / f).read_bytes(), f
+    with pytest.raises(ValueError, match="seeds '1-30', the new jobs' '1-20'"):
+        ablation.write_results({}, range(1, 21), tmp_path, add=True)
