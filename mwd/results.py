@@ -70,7 +70,8 @@ class Job:
 
 
 #: the jobs of ``make results``: the thesis' five cases with each filter, and the consistent variants of Cases 1
-#: and 3 (the numbers of draws are what the cache holds; raise one and ``make results`` runs that job again)
+#: and 3, the last with the remedies of chapter 5 part 4 (the numbers of draws are what the cache holds; raise one
+#: and ``make results`` runs that job again)
 JOBS = {j.name: j for j in (
     Job("case1", "ekf", 100, bit_seeds=(1, 2)), Job("case2", "ekf", 20), Job("case3", "ekf", 100),
     Job("case4", "ekf", 20), Job("case5", "ekf", 20),
@@ -78,6 +79,7 @@ JOBS = {j.name: j for j in (
     Job("case1_consistent", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent", "ekf", 100),
     Job("case1_consistent", "ukf", 10), Job("case3_consistent", "ukf", 10),
     Job("case1_consistent_md", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent_md", "ekf", 100),
+    Job("case1_consistent_hb", "ekf", 100, bit_seeds=(1,)), Job("case3_consistent_hb", "ekf", 100),
 )}
 
 
