@@ -1184,7 +1184,7 @@ def rms_parts(res):
 
 #: the outage cases of the smoother's halving (truth mode) and their draws
 SMOOTHER_CASES = ("case2", "case4")
-SMOOTHER_SEEDS = tuple(range(1, 21))
+SMOOTHER_SEEDS = tuple(range(1, 101))
 #: the cache of :func:`write_smoother_results` (under ``data/results``)
 SMOOTHER_FILE = "survey_smoother_outages.csv"
 
