@@ -20,7 +20,7 @@ workers finish together. A notebook that fails stops the script with its traceba
 status 1, and leaves no cache behind (the build would then execute and report
 it itself).
 
-Each notebook runs in a worker process of its own (``max_tasks_per_child=1``),
+Each notebook runs in a worker process of its own (``maxtasksperchild=1``),
 so the peak resident memory of its kernel, the worker's only child, is known:
 the script prints it beside the seconds and writes every notebook's peak to
 ``_build/executed/kernel_peaks.json``, which ``tests/test_notebooks.py`` holds
@@ -38,7 +38,6 @@ import resource
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import nbformat
@@ -97,6 +96,10 @@ def _execute(path: str, timeout: int) -> tuple[str, str, float, float, str | Non
     return path, nbformat.writes(nb), result.time, peak_mb, result.exc_string if result.err is not None else None
 
 
+def _execute_one(job: tuple[str, int]):
+    return _execute(*job)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="notebooks executed at a time")
@@ -119,16 +122,13 @@ def main(argv=None) -> int:
     order = longest_first(notebooks, root)
     start = time.perf_counter()
     executed = {}
-    # a fresh worker per notebook (spawned: max_tasks_per_child refuses fork), for each kernel's own peak
-    with ProcessPoolExecutor(max_workers=args.jobs, max_tasks_per_child=1,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(_execute, str(p), timeout) for p in order]
-        for future in as_completed(futures):
-            path, text, seconds, peak_mb, error = future.result()
+    # a fresh (forked) worker per notebook, for each kernel's own peak; results as they come
+    with multiprocessing.get_context("fork").Pool(args.jobs, maxtasksperchild=1) as pool:
+        for path, text, seconds, peak_mb, error in pool.imap_unordered(
+                _execute_one, [(str(p), timeout) for p in order], chunksize=1):
             name = Path(path).relative_to(root)
             if error is not None:
-                for other in futures:
-                    other.cancel()
+                pool.terminate()
                 print(f"execute_notebooks: {name} failed:\n{error}", file=sys.stderr)
                 shutil.rmtree(cache_dir, ignore_errors=True)
                 return 1
