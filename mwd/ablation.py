@@ -312,6 +312,15 @@ class Cache:
         """The number of draws of each job."""
         return int(self.meta["draws"])
 
+    def share(self, case, name, group, mode="all", column="inside_pct") -> float:
+        """One job's share of kept epochs (%) for one group and mode (``all``, ``drilling``, ``at rest``):
+        ``column`` ``inside_pct``, ``above_pct`` or ``below_pct`` of :func:`summarize`."""
+        t = self.table
+        row = t[(t.case == case) & (t.ablation == name) & (t.group == group) & (t["mode"] == mode)]
+        if row.empty:
+            raise ValueError(f"{TABLE_FILE}: no row of {job_name(case, name)}, group {group!r}, mode {mode!r}")
+        return float(row[column].iloc[0])
+
     def inside(self, mode="all") -> pd.DataFrame:
         """Share inside the bounds (%) per job: index (case, ablation), one column per group."""
         t = self.table[self.table["mode"] == mode]
@@ -369,3 +378,15 @@ def term_table(cache: Cache, case, names=None, mode="all") -> pd.DataFrame:
         cols[(g, "without")] = ins.loc[names, g]
         cols[(g, "gain")] = ins.loc[names, g] - base[g]
     return pd.DataFrame(cols)
+
+
+def term_rows(terms: pd.DataFrame, labels: dict) -> pd.DataFrame:
+    """A :func:`term_table` as the reader's table: one row per ablation, its label (``labels``: name -> text),
+    its kind (truth or filter) and per group ``with -> without`` (% inside, as text)."""
+    rows = []
+    for name in terms.index:
+        row = {"change": labels[name], "kind": ABLATIONS[name].kind}
+        for g in GROUPS:
+            row[f"{g} (%)"] = f"{terms.loc[name, (g, 'with')]:.0f} → {terms.loc[name, (g, 'without')]:.0f}"
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -192,6 +192,28 @@ def nis_verdict(sums, counts, dof, level: float = 0.95) -> pd.DataFrame:
 # what the filters' consistency remedies take from the sensor model
 # --------------------------------------------------------------------------
 
+def stop_heading_variances(p0, sigma2, n, m):
+    """The filter's and the true heading variance after ``m`` of a stop's ``n`` headings that share one error.
+
+    The ``n`` headings of a stop carry one common error of variance ``sigma2``
+    (rad^2 or deg^2, as ``p0``); the filter gives each the variance
+    ``n sigma2``, as if they were independent. From a prior variance ``p0``,
+    after ``m`` of them the filter's information is ``a + b`` with
+    ``a = 1 / p0`` and ``b = m / (n sigma2)``; its estimate is the weighted
+    mean of the prior and of headings whose common error does not average
+    down, so the true variance is ``(a + b^2 sigma2) / (a + b)^2``. The two
+    agree at ``m = 0`` and ``m = n`` only (between them the filter is
+    overcautious).
+
+    Returns
+    -------
+    (float, float)
+        The filter's variance and the true variance of its error.
+    """
+    a, b = 1.0 / p0, m / (n * sigma2)
+    return 1.0 / (a + b), (a + b ** 2 * sigma2) / (a + b) ** 2
+
+
 def heading_white_noise(model, environment, terms, rate_hz, update_rate):
     """The white noise of one filter epoch's averaged readings: what the heading-bias state leaves the headings.
 

@@ -162,3 +162,19 @@ def test_adding_to_the_cache_keeps_the_old_jobs_byte_for_byte(tmp_path):
         assert (tmp_path / f).read_bytes() == (src / f).read_bytes(), f
     with pytest.raises(ValueError, match="seeds '1-30', the new jobs' '1-20'"):
         ablation.write_results({}, range(1, 21), tmp_path, add=True)
+
+
+def test_the_caches_share_and_the_readers_rows_come_from_its_table():
+    cache = ablation.read_results()
+    t = cache.table
+    row = t[(t.case == "case1_consistent_md") & (t.ablation == "baseline") & (t.group == "velocity")
+            & (t["mode"] == "at rest")].iloc[0]
+    assert cache.share("case1_consistent_md", "baseline", "velocity", "at rest", "below_pct") == row.below_pct
+    with pytest.raises(ValueError, match="no row of case1_consistent_md/none"):
+        cache.share("case1_consistent_md", "none", "velocity")
+    terms = ablation.term_table(cache, "case1_consistent_md", names=["no_vibration"])
+    rows = ablation.term_rows(terms, {"no_vibration": "no vibration"})
+    base = cache.share("case1_consistent_md", "baseline", "heading")
+    without = cache.share("case1_consistent_md", "no_vibration", "heading")
+    assert rows.iloc[0]["heading (%)"] == f"{base:.0f} → {without:.0f}"
+    assert rows.iloc[0]["kind"] == "truth" and rows.iloc[0]["change"] == "no vibration"

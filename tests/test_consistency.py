@@ -142,3 +142,26 @@ def test_filter_loops_report_the_nis_of_each_kind_and_keep_the_results(short_sce
     np.testing.assert_allclose(na[ok], nb[ok], rtol=1e-4, atol=1e-9)
     counts = {k: int(c) for k, c in zip(KIND_NAMES, ok.sum(axis=0)) if c}
     assert counts == a.estimates.updates[0]
+
+
+def test_stop_heading_variances_are_a_kalman_filters_and_the_truth():
+    """Against scalar Kalman updates with R = n sigma^2 run one by one, and the error propagated exactly:
+    the estimate is (a x0 + sum w_i z_i) / (a + sum w_i), whose common error e does not average down."""
+    from mwd.consistency import stop_heading_variances
+
+    p0, sigma2, n = 1.0, 0.37 ** 2, 290
+    for m in (0, 1, 29, 145, 290):
+        P, gain_prior = p0, 1.0  # the prior's weight in the estimate, and the headings' summed weight
+        w_e = 0.0
+        for _ in range(m):
+            K = P / (P + n * sigma2)
+            gain_prior *= 1 - K
+            w_e = w_e * (1 - K) + K
+            P = (1 - K) * P
+        true = gain_prior ** 2 * p0 + w_e ** 2 * sigma2
+        f, t = stop_heading_variances(p0, sigma2, n, m)
+        assert f == pytest.approx(P, rel=1e-12) and t == pytest.approx(true, rel=1e-12)
+        if 0 < m < n:
+            assert t < f * (1 - 1e-6)  # overcautious within the stop
+        else:
+            assert t == pytest.approx(f, rel=1e-12)  # they agree before the stop's first heading and after its last
