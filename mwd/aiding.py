@@ -34,8 +34,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import signal
 
+from . import _signal as signal  # scipy.signal's lfilter, bit for bit, without its import
 from . import heading as hwd
 from . import magnetics
 from .kinematics import DRILLING, Reference

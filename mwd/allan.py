@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import curve_fit
 
 #: peak of the Allan deviation of a first-order Gauss-Markov process of unit
 #: standard deviation, reached at an averaging time of 1.8927 correlation times
@@ -58,6 +57,8 @@ def fit_allan(taus, adev):
 
     def model(t, N, s, tc):
         return 0.5 * np.log(N**2 / t + gm_allan_deviation(t, s, tc) ** 2)
+
+    from scipy.optimize import curve_fit  # noqa: PLC0415 - imported by the fit alone (a simulation needs no optimizer)
 
     p0 = [adev[0] * math.sqrt(taus[0]), adev.min(), taus[np.argmin(adev)] / 2]
     (N, s, tc), _ = curve_fit(model, taus, np.log(adev), p0=p0, bounds=([0, 0, taus[0]], [np.inf, np.inf, 1e6]))

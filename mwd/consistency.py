@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from .filters import ATT, N_STATES, POS, VEL
 
@@ -67,6 +66,8 @@ def chi2_bounds(runs: int, dof: int, level: float = 0.95):
     if not 0.0 < level < 1.0:
         raise ValueError(f"level: {level!r} must lie between 0 and 1")
     nd = int(runs) * int(dof)
+    from scipy import stats  # noqa: PLC0415 - scipy.stats costs 0.6 s of CPU to import; a run needs none of it
+
     lo, hi = stats.chi2.ppf([(1.0 - level) / 2.0, (1.0 + level) / 2.0], nd)
     return float(lo) / runs, float(hi) / runs
 

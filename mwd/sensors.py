@@ -53,8 +53,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-from scipy import signal
 
+from . import _signal as signal  # scipy.signal's lfilter, sosfilt and butter, bit for bit, without its import
 from ._kernels.sensors import triad_compose
 from .allan import GM_ADEV_PEAK
 from .config import Node, read_yaml

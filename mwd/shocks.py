@@ -63,7 +63,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import chi2
 
 from .files import comment_fields, finished_part, keep_part, write_commented_csv
 from .imu import IMUData
@@ -217,6 +216,8 @@ def epoch_inflation(spans, flags, epoch_k, dt, model, assumed_peak) -> np.ndarra
 
 def gate_thresholds(rows, probability) -> np.ndarray:
     """Chi-square ``probability`` quantiles for updates of ``rows`` (K,) degrees of freedom, ``(K,)``."""
+    from scipy.stats import chi2  # noqa: PLC0415 - scipy.stats costs 0.6 s of CPU to import; most runs need none of it
+
     rows = np.asarray(rows, np.int64)
     return np.where(rows > 0, chi2.ppf(probability, np.maximum(rows, 1)), np.inf)
 
