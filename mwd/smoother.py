@@ -204,23 +204,42 @@ def smooth(est):
     if m is None:
         raise ValueError("estimates: no forward moments kept; run the filter with smooth=True")
     n = est.t.size
+    if m.aug_pred is None:
+        # the states are epoch numbers and [+], [-] the filters' kernels on rows of the arrays (the same calls as
+        # filters.boxplus and filters.boxminus, without a NavStates per epoch: 0.9 -> 0.6 s for 17,000 epochs)
+        from ._kernels.filters import boxminus_kernel, boxplus_kernel
+
+        qf, vf, pf, gf, af = est.q, est.v, est.pos, est.bg, est.ba
+        qp, vp, pp, gp, ap = m.q_pred, m.v_pred, m.pos_pred, m.bg_pred, m.ba_pred
+        # the smoothed states; row n - 1 stays the filtered state
+        qs, vs, ps, gs, as_ = (np.array(a, dtype=float, order="C") for a in (qf, vf, pf, gf, af))
+
+        def plus(k, d):
+            q, v, pos, bg, ba = boxplus_kernel(qf[k], vf[k], pf[k], gf[k], af[k], d[None, :])
+            qs[k], vs[k], ps[k], gs[k], as_[k] = q[0], v[0], pos[0], bg[0], ba[0]
+            return k
+
+        def minus(j, i):
+            s = slice(j, j + 1)
+            return boxminus_kernel(qs[s], vs[s], ps[s], gs[s], as_[s], qp[i], vp[i], pp[i], gp[i], ap[i])[0]
+
+        epochs = range(n)
+        _, Ps, _ = rts(epochs, m.P_filt, epochs, m.P_pred, m.link, m.link_kind, plus, minus)
+        sigma = np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, :15]
+        return Estimates(est.t.copy(), qs, vs, ps, gs, as_, sigma, list(est.updates), None, Ps)
     xf = [NavStates(est.q[k:k + 1], est.v[k:k + 1], est.pos[k:k + 1], est.bg[k:k + 1], est.ba[k:k + 1])
           for k in range(n)]
     xp = [NavStates(m.q_pred[k:k + 1], m.v_pred[k:k + 1], m.pos_pred[k:k + 1], m.bg_pred[k:k + 1],
                     m.ba_pred[k:k + 1]) for k in range(n)]
-    if m.aug_pred is None:
-        xs, Ps, _ = rts(xf, m.P_filt, xp, m.P_pred, m.link, m.link_kind,
-                        lambda x, d: boxplus(x, d[None, :]), lambda x1, x0: boxminus(x1, x0)[0])
-        md = {}
-    else:  # the augmented states (the MD error, the interference) ride along as additive components
-        from .filters import _aug_out
+    # the augmented states (the MD error, the interference) ride along as additive components
+    from .filters import _aug_out
 
-        xs, Ps, _ = rts(list(zip(xf, est.aug)), m.P_filt, list(zip(xp, m.aug_pred)), m.P_pred, m.link, m.link_kind,
-                        lambda x, d: (boxplus(x[0], d[None, :]), x[1] + d[15:]),
-                        lambda x1, x0: np.r_[boxminus(x1[0], x0[0])[0], x1[1] - x0[1]])
-        aug = np.array([x[1] for x in xs])
-        md = _aug_out(est.aug_names, np.hstack([aug, np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, 15:]]))
-        xs = [x[0] for x in xs]
+    xs, Ps, _ = rts(list(zip(xf, est.aug)), m.P_filt, list(zip(xp, m.aug_pred)), m.P_pred, m.link, m.link_kind,
+                    lambda x, d: (boxplus(x[0], d[None, :]), x[1] + d[15:]),
+                    lambda x1, x0: np.r_[boxminus(x1[0], x0[0])[0], x1[1] - x0[1]])
+    aug = np.array([x[1] for x in xs])
+    md = _aug_out(est.aug_names, np.hstack([aug, np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, 15:]]))
+    xs = [x[0] for x in xs]
     cat = lambda name: np.concatenate([getattr(x, name) for x in xs])  # noqa: E731
     sigma = np.sqrt(np.diagonal(Ps, axis1=1, axis2=2))[:, :15]
     return Estimates(est.t.copy(), cat("q"), cat("v"), cat("pos"), cat("bg"), cat("ba"), sigma, list(est.updates),

@@ -187,3 +187,21 @@ def test_rts_gains_in_blocks_are_the_one_at_a_time_bits(link_kind, monkeypatch):
         assert np.array_equal(G, G_ref)
     xs, Ps, _ = smoother.rts(x_filt[:1], P_filt[:1], x_pred[:1], P_pred[:1], link[:1], link_kind)
     assert np.array_equal(xs[0], x_filt[0]) and np.array_equal(Ps[0], P_filt[0])
+
+
+@pytest.mark.parametrize("name", ["ekf", "ukf"])
+def test_smooth_on_array_rows_is_the_navstates_recursion_bit_for_bit(short_runs, name):
+    """smooth() runs the recursion on rows of the state arrays: the bits of the same recursion over NavStates."""
+    est = short_runs[name].estimates
+    m = est.moments
+    n = est.t.size
+    xf = [filters.NavStates(est.q[k:k + 1], est.v[k:k + 1], est.pos[k:k + 1], est.bg[k:k + 1], est.ba[k:k + 1])
+          for k in range(n)]
+    xp = [filters.NavStates(m.q_pred[k:k + 1], m.v_pred[k:k + 1], m.pos_pred[k:k + 1], m.bg_pred[k:k + 1],
+                            m.ba_pred[k:k + 1]) for k in range(n)]
+    xs, Ps, _ = smoother.rts(xf, m.P_filt, xp, m.P_pred, m.link, m.link_kind,
+                             lambda x, d: filters.boxplus(x, d[None, :]), lambda x1, x0: filters.boxminus(x1, x0)[0])
+    s = smoother.smooth(est)
+    for k in ("q", "v", "pos", "bg", "ba"):
+        assert np.array_equal(getattr(s, k), np.concatenate([getattr(x, k) for x in xs])), k
+    assert np.array_equal(s.cov, Ps) and np.array_equal(s.sigma, np.sqrt(np.diagonal(Ps, axis1=1, axis2=2)))
