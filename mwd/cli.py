@@ -25,7 +25,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
+import pickle
+import signal
 import sys
+import traceback
 from pathlib import Path
 
 from .choices import FILTERS, STATIONS_ONLY, SURVEY_METHODS
@@ -259,11 +263,142 @@ def _run_scenario(scn, args):
     else:
         progress = None
     try:
-        smooth = args.out is not None and args.filter in ("ukf", "ekf")  # survey.csv's definitive survey
+        # survey.csv's definitive survey: the forward moments kept, smoothed while the figures are drawn
+        smooth = "later" if args.out is not None and args.filter in ("ukf", "ekf") else False
         return scenarios.run(scn, args.filter, seed=args.seed, progress=progress, smooth=smooth)
     finally:
         if bar is not None:
             bar.close()
+
+
+class _Child:
+    """``fn(data)`` run in a forked child process while this one goes on, ``data`` sent later (:meth:`send`).
+
+    The child is forked at once: it calls ``prepare()`` (imports, say) while
+    this process computes ``data``, then waits for it. :meth:`send` pickles
+    ``data`` to the child (keep it small); :meth:`result` waits for the value
+    ``fn`` returned there, or raises the exception it raised (an ``OSError``
+    again as an ``OSError``, Ctrl-C as ``KeyboardInterrupt``, anything else as a
+    ``RuntimeError`` carrying the child's traceback). The child ends with
+    ``os._exit``: no cleanup of this process (no ``with`` block, no atexit
+    handler) runs twice. Leaving the ``with`` block before :meth:`result`
+    (an error, Ctrl-C) kills the child and waits for it, so that it writes
+    nothing afterwards. Where the platform has no ``fork``, :meth:`send`
+    calls ``prepare`` and ``fn`` in this process.
+    """
+
+    def __init__(self, fn, prepare=None):
+        self.fn, self.prepare = fn, prepare
+        self.pid = None
+        self._answer = None
+        if not hasattr(os, "fork"):  # pragma: no cover - POSIX systems fork
+            return
+        sys.stderr.flush()
+        data_r, data_w = os.pipe()
+        answer_r, answer_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            os.close(data_w)
+            os.close(answer_r)
+            self._serve(data_r, answer_w)
+        os.close(data_r)
+        os.close(answer_w)
+        self.pid, self._data, self._answer_pipe = pid, data_w, answer_r
+
+    def _serve(self, data_r, answer_w):
+        code = 1
+        try:
+            try:
+                if self.prepare is not None:
+                    self.prepare()
+                with os.fdopen(data_r, "rb") as fh:
+                    payload = fh.read()
+                if not payload:  # the parent gave up before sending anything
+                    os._exit(0)
+                answer, code = ("ok", self.fn(pickle.loads(payload))), 0
+            except OSError as exc:
+                answer = ("oserror", (exc.errno, exc.strerror, str(exc)))
+            except KeyboardInterrupt:
+                answer, code = ("interrupted", None), EXIT_INTERRUPTED
+            except BaseException:
+                answer = ("error", traceback.format_exc())
+            with os.fdopen(answer_w, "wb") as fh:
+                pickle.dump(answer, fh)
+        finally:
+            os._exit(code)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.pid is not None:  # left without result(): end the child first
+            with contextlib.suppress(OSError):
+                os.kill(self.pid, signal.SIGKILL)
+            self._reap()
+        return False
+
+    def _close(self, fd):
+        with contextlib.suppress(OSError, TypeError):
+            os.close(fd)
+
+    def _reap(self):
+        pid, self.pid = self.pid, None
+        self._close(self._data)
+        self._close(self._answer_pipe)
+        try:
+            return os.waitpid(pid, 0)[1]
+        except ChildProcessError:  # pragma: no cover - reaped elsewhere
+            return 0
+
+    def send(self, data):
+        """Hand ``data`` to the child (it then calls ``fn(data)``)."""
+        if self.pid is None:  # pragma: no cover - no fork: here and now
+            try:
+                if self.prepare is not None:
+                    self.prepare()
+                self._answer = (True, self.fn(data))
+            except Exception as exc:
+                self._answer = (False, exc)
+            return
+        try:
+            with os.fdopen(os.dup(self._data), "wb") as fh:
+                pickle.dump(data, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        except BrokenPipeError:  # the child ended early: result() tells why
+            pass
+        finally:
+            self._close(self._data)
+            self._data = None
+
+    def result(self):
+        """What ``fn`` returned in the child, or its exception raised here."""
+        if self.pid is not None:
+            with os.fdopen(os.dup(self._answer_pipe), "rb") as fh:
+                payload = fh.read()
+            status = self._reap()
+            try:
+                kind, value = pickle.loads(payload)
+            except Exception:
+                kind, value = "error", f"the child process ended with status {status} and no answer\n"
+            if kind == "ok":
+                self._answer = (True, value)
+            elif kind == "oserror":
+                self._answer = (False, OSError(*value[:2]) if value[1] else OSError(value[2]))
+            elif kind == "interrupted":
+                self._answer = (False, KeyboardInterrupt())
+            else:
+                self._answer = (False, RuntimeError(f"in the child process that writes the figures:\n{value}"))
+        ok, value = self._answer
+        if not ok:
+            raise value
+        return value
+
+
+def _import_matplotlib():
+    """matplotlib with the Agg backend, imported (the figures' child process does it while the run computes)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot  # noqa: F401
 
 
 def _estimates_frame(res):
@@ -292,9 +427,18 @@ def _cmd_simulate(args):
     if args.filter == "mwd-stations":
         return _simulate_stations(scn, args)
     folder = contextlib.nullcontext() if args.out is None else files.OutputFolder(args.out, "--out")
-    with folder as out:
+    with folder as out, contextlib.ExitStack() as stack:
         _note_compiling(args)  # after every check of the input and the output folder
+        if out is not None:
+            # the figures in a child process: it imports matplotlib while this one runs the scenario, then draws
+            # the forward run while this one writes the CSV files and smooths (on two cores the command's tail
+            # takes the longer of the two, not their sum)
+            staging = out.staging
+            figures = stack.enter_context(_Child(lambda data: plots.save_result_figures(data, staging),
+                                                 prepare=_import_matplotlib))
         res = _run_scenario(scn, args)
+        if out is not None:
+            figures.send(plots.result_figure_data(res))  # the forward run is all the figures show
         table = res.rms.to_frame(name=f"{scn.name} ({args.filter.upper()})").T
         text = table.to_string(float_format=lambda v: f"{v:.3f}") + "\n"
         if res.shock_log is not None:
@@ -308,17 +452,20 @@ def _cmd_simulate(args):
         if out is not None:
             out.write_csv("rms.csv", table.reset_index(drop=True)[list(metrics.RMS_COLUMNS)])
             out.write_csv("estimates.csv", _estimates_frame(res))
-            if res.measurements.survey is not None:  # survey mode: the chains of the stations, each method's ellipse
+            if res.smoothed is None and res.estimates.moments is not None:  # run with smooth="later"
+                scenarios.smooth_result(res)
+            if res.measurements.survey is not None:  # survey mode: the stations' chains, each method's ellipse
                 from . import survey_mode
 
                 out.write_csv("survey.csv", survey_mode.survey_result(res).frame())
             else:
                 out.write_csv("survey.csv", survey_table.run_survey(res, args.survey_step))
             try:
-                for p in plots.save_result_figures(res, out.staging):
-                    out.add(Path(p).name)
+                names = figures.result()
             except OSError as exc:
                 raise ValueError(f"--out: {args.out}: cannot write the figures ({exc.strerror or exc})") from None
+            for p in names:
+                out.add(Path(p).name)
             text += f"wrote {', '.join(out.commit())}\n"
     return text
 

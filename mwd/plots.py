@@ -1615,3 +1615,43 @@ def nees_compare_figure(panels, drilling=None):
     axs[-1, 0].set_xlabel("time (h)")
     fig.tight_layout()
     return fig
+
+
+class _ReferencePath:
+    """The reference path of a run as :func:`trajectory_figure` draws it, without the rest of the reference.
+
+    ``pos_w`` holds the samples :func:`trajectory_figure` takes (every
+    ``len // 5000``-th): fewer than 10,000, so that the figure, taking every
+    ``len(self) // 5000``-th of these, takes every one of them again.
+    """
+
+    def __init__(self, ref):
+        self.pos_w = np.ascontiguousarray(ref.pos_w[:: max(1, len(ref) // 5000)])
+        self.origin = ref.origin
+
+    def __len__(self):
+        return len(self.pos_w)
+
+
+def result_figure_data(res):
+    """What :func:`save_result_figures` draws of a run, small enough to send to another process.
+
+    Parameters
+    ----------
+    res : mwd.scenarios.Result
+        A run.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        With the attributes of ``res`` that the two figures read: ``errors``, ``filter_name``,
+        ``estimates.pos`` (n, 3), ``ref`` (the decimated reference path, North/East/TVD in m, and the origin),
+        ``scenario.name`` and ``scenario.aiding.outages``. :func:`save_result_figures` of it writes the
+        same files as of ``res`` (about 2 MB for Case 1's 17,000 epochs, against the run's 600 MB).
+    """
+    from types import SimpleNamespace
+
+    scn = res.scenario
+    return SimpleNamespace(errors=res.errors, filter_name=res.filter_name,
+                           estimates=SimpleNamespace(pos=np.asarray(res.estimates.pos)), ref=_ReferencePath(res.ref),
+                           scenario=SimpleNamespace(name=scn.name, aiding=SimpleNamespace(outages=scn.aiding.outages)))

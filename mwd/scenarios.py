@@ -609,7 +609,8 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     run is the same, bit for bit). ``full_cov``: keep the filter's whole
     covariance at every epoch (:attr:`mwd.filters.Estimates.cov`). ``smooth``: also
     the definitive estimates of the Rauch-Tung-Striebel smoother (:mod:`mwd.smoother`)
-    in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same.
+    in :attr:`Result.smoothed`, with their errors and RMS; the forward run is the same (``"later"``: the
+    forward moments kept, smoothed by :func:`smooth_result` when asked).
     """
     stations_only = filter_name == STATIONS_ONLY
     if not stations_only:
@@ -647,7 +648,7 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
         recovery["inflate"] = extra + recovery["inflate"] if recovery.get("inflate") is not None else extra
     consider = scn.filter.consider_md_error
     est = filters.run_filter(filt, filter_imu, meas, scn.plan.surface, k0, progress=progress,
-                             full_cov=full_cov or consider == "floor", smooth=smooth, **recovery)
+                             full_cov=full_cov or consider == "floor", smooth=bool(smooth), **recovery)
     if consider != "off":
         est = filters.consider_md_error(est, scn.aiding.md_sigma, floor=consider == "floor")
         if not (full_cov or smooth):
@@ -661,12 +662,23 @@ def run(scn: Scenario, filter_name="ukf", seed=None, progress=None, filter_optio
     log = shock_log(spans, measured, est) if det.active else None
     res = Result(scn, filter_name, seed, ref, measured, meas, est, err, metrics.rms(err), timings, shock_log=log,
                  reference_field=field_)
-    if smooth:
-        t0 = time.perf_counter()
-        res.smoothed = smoother.smooth(est)
-        timings["smoother"] = time.perf_counter() - t0
-        res.smoothed_errors = epoch_errors(ref, res.smoothed, vibration_truth(scn, measured))
-        res.smoothed_rms = metrics.rms(res.smoothed_errors)
+    if smooth and smooth != "later":
+        smooth_result(res)
+    return res
+
+
+def smooth_result(res):
+    """The smoother's part of :func:`run` with ``smooth=True``: ``res.smoothed``, its errors and RMS.
+
+    For a run made with ``smooth="later"`` (the forward moments kept, the
+    smoother not run yet: ``python -m mwd simulate`` writes the figures of the
+    forward run meanwhile); the same numbers as ``smooth=True``.
+    """
+    t0 = time.perf_counter()
+    res.smoothed = smoother.smooth(res.estimates)
+    res.timings["smoother"] = time.perf_counter() - t0
+    res.smoothed_errors = epoch_errors(res.ref, res.smoothed, vibration_truth(res.scenario, res.measured))
+    res.smoothed_rms = metrics.rms(res.smoothed_errors)
     return res
 
 

@@ -495,3 +495,129 @@ def test_trajectory_at_the_pole_with_magnetometer(tmp_path, capsys):
     code, out, _ = run("magnetic", "--lat", 90, "--lon", 30, "--date", "2020-01-01")
     total = pd.read_csv(io.StringIO(out)).total_field_nT[0]
     assert np.linalg.norm(b[0]) == pytest.approx(total, abs=0.5)  # the field at the wellhead, in body axes
+
+
+# --- simulate's speed: what it imports, the figures' child process, the smoother run after the forward pass ----------
+
+
+def test_simulate_imports_neither_scipy_signal_nor_stats_nor_matplotlib():
+    """The command's imports leave out what a run does not call (mwd._signal has scipy.signal's three functions)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from mwd import cli; cli._import_numerics(); "
+            "print([m for m in ('scipy.signal', 'scipy.stats', 'scipy.optimize', 'matplotlib') if m in sys.modules])")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.strip() == "[]", p.stderr
+
+
+def test_smooth_later_is_smooth_true(short_scenario):
+    """simulate smooths after the forward run (scenarios.smooth_result): the numbers of run(smooth=True)."""
+    from mwd import scenarios, survey_table
+
+    now = scenarios.run(short_scenario, "ekf", smooth=True)
+    later = scenarios.run(short_scenario, "ekf", smooth="later")
+    assert later.smoothed is None and later.estimates.moments is not None
+    assert np.array_equal(later.estimates.pos, now.estimates.pos)
+    scenarios.smooth_result(later)
+    for k in ("q", "v", "pos", "bg", "ba", "sigma", "cov"):
+        assert np.array_equal(getattr(later.smoothed, k), getattr(now.smoothed, k)), k
+    assert later.smoothed_rms.equals(now.smoothed_rms) and later.smoothed_errors.equals(now.smoothed_errors)
+    assert survey_table.run_survey(later).equals(survey_table.run_survey(now))
+
+
+def test_simulate_outputs_are_those_of_the_run_in_this_process(tmp_path):
+    """The command's files, written by two processes, are byte for byte those of the run written here in order."""
+    import warm_kernels
+    import yaml
+
+    from mwd import cli, files, metrics, plots, scenarios, survey_table
+
+    scn_file = tmp_path / "short.yaml"
+    scn_file.write_text(yaml.safe_dump({"name": "short", "plan": str(tmp_path / "plan.yaml"), "seed": 1,
+                                        "schedule": {"speed_mps": 0.2, "stop_s": 120, "initial_s": 300},
+                                        "sensors": {"preset": "thesis_table_5_1"}}))
+    (tmp_path / "plan.yaml").write_text(warm_kernels.PLAN)  # the short well of conftest.short_scenario
+    assert cli.main(["simulate", str(scn_file), "--filter", "ekf", "--out", str(tmp_path / "run")]) == 0
+    res = scenarios.run(scenarios.load_scenario(scn_file), "ekf", smooth=True)
+    table = res.rms.to_frame(name="x").T.reset_index(drop=True)[list(metrics.RMS_COLUMNS)]
+    want = {"rms.csv": files.csv_text(table), "estimates.csv": files.csv_text(cli._estimates_frame(res)),
+            "survey.csv": files.csv_text(survey_table.run_survey(res))}
+    for name, text in want.items():
+        assert (tmp_path / "run" / name).read_bytes() == text.encode(), name
+    plots.save_result_figures(res, tmp_path / "here")  # the figures of the whole run, not of what the child got
+    for name in ("trajectory.png", "errors.png"):
+        assert (tmp_path / "run" / name).read_bytes() == (tmp_path / "here" / name).read_bytes(), name
+
+
+def _child_pids(monkeypatch):
+    from mwd import cli
+
+    pids = []
+    real = cli._Child.__init__
+
+    def init(self, *a, **k):
+        real(self, *a, **k)
+        pids.append(self.pid)
+
+    monkeypatch.setattr(cli._Child, "__init__", init)
+    return pids
+
+
+def _reaped(pid):
+    import os
+
+    try:
+        os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        return True
+    return False
+
+
+def test_figures_child_failures_leave_the_old_outputs(tmp_path, monkeypatch, capsys):
+    """A bug in the figures' child, Ctrl-C or an error in this process: old outputs kept, the child reaped."""
+    import os
+
+    from mwd import cli, plots, scenarios
+
+    scn = _vertical_scenario(tmp_path)
+    out = tmp_path / "run"
+    args = ["simulate", str(scn), "--filter", "ekf", "--out", str(out)]
+    assert cli.main(args) == 0
+    old = _stamp(out)
+    pids = _child_pids(monkeypatch)
+    leftovers = lambda: sorted(p.name for p in tmp_path.iterdir())  # noqa: E731
+
+    def bug(res, folder):
+        return 1 / 0
+
+    monkeypatch.setattr(plots, "save_result_figures", bug)
+    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+        cli.main(args)
+    assert _stamp(out) == old and leftovers() == ["run", "vert.yaml", "vertical.yaml"] and _reaped(pids[-1])
+
+    def dies(res, folder):
+        os._exit(3)
+
+    monkeypatch.setattr(plots, "save_result_figures", dies)
+    with pytest.raises(RuntimeError, match="ended with status"):
+        cli.main(args)
+    assert _stamp(out) == old and _reaped(pids[-1])
+
+    def ctrl_c(res):
+        raise KeyboardInterrupt
+
+    monkeypatch.undo()
+    pids = _child_pids(monkeypatch)
+    monkeypatch.setattr(scenarios, "smooth_result", ctrl_c)  # Ctrl-C in this process, the child drawing
+    assert cli.main(args) == cli.EXIT_INTERRUPTED
+    assert "no output was written or changed" in capsys.readouterr().err
+    assert _stamp(out) == old and leftovers() == ["run", "vert.yaml", "vertical.yaml"] and _reaped(pids[-1])
+
+    def bad(res):
+        raise ValueError("estimates: something wrong")
+
+    monkeypatch.setattr(scenarios, "smooth_result", bad)
+    assert cli.main(args) == 2
+    assert "something wrong" in capsys.readouterr().err
+    assert _stamp(out) == old and leftovers() == ["run", "vert.yaml", "vertical.yaml"] and _reaped(pids[-1])
