@@ -17,9 +17,13 @@ functions the sensor errors and the aiding call:
   order, the band and the type), so that a warm run needs no SciPy signal
   code at all.
 
-Anything else (other arguments, other functions such as ``sosfiltfilt``) is
-``scipy.signal``'s own, imported when first asked for. ``tests/test_signal.py``
-compares every fast path with SciPy, bit for bit.
+The results come back in SciPy's memory layout too (``sosfilt``'s of a 2-D
+signal is Fortran-ordered): later sums and products over them take their
+terms in the order the layout gives, so the same bits in another layout
+would change a run's last digits. Anything else (other arguments, other
+functions such as ``sosfiltfilt``) is ``scipy.signal``'s own, imported when
+first asked for. ``tests/test_signal.py`` compares every fast path with
+SciPy, bit for bit and layout for layout.
 """
 
 from __future__ import annotations
@@ -70,10 +74,10 @@ def _lfilter_columns(b, a, x):
 
 @njit(cache=True)
 def _sosfilt_columns(sos, x):
-    """``scipy.signal.sosfilt(sos, x, axis=0)`` of a 2-D float ``x``, zero initial conditions."""
+    """``scipy.signal.sosfilt(sos, x, axis=0).T`` of a 2-D float ``x``, zero initial conditions: (m, n)."""
     n, m = x.shape
     sections = sos.shape[0]
-    y = np.empty((n, m))
+    y = np.empty((m, n))
     zi = np.zeros((sections, 2))
     for j in range(m):
         zi[:, :] = 0.0
@@ -84,13 +88,13 @@ def _sosfilt_columns(sos, x):
                 zi[s, 0] = sos[s, 1] * x_cur - sos[s, 4] * x_new + zi[s, 1]
                 zi[s, 1] = sos[s, 2] * x_cur - sos[s, 5] * x_new
                 x_cur = x_new
-            y[k, j] = x_cur
+            y[j, k] = x_cur
     return y
 
 
 def _columns(x, axis):
-    """``x`` as a 2-D float64 array filtered along its axis 0, or None when the fast path does not apply."""
-    if not isinstance(x, np.ndarray) or x.dtype != np.float64 or x.ndim not in (1, 2):
+    """A C-ordered float64 ``x`` as a 2-D array filtered along its axis 0, or None when the fast path does not apply."""
+    if not isinstance(x, np.ndarray) or x.dtype != np.float64 or x.ndim not in (1, 2) or not x.flags.c_contiguous:
         return None
     if x.ndim == 1 and axis in (0, -1):
         return x[:, None]
@@ -102,8 +106,8 @@ def _columns(x, axis):
 def lfilter(b, a, x, axis=-1, zi=None):
     """``scipy.signal.lfilter(b, a, x, axis, zi)``, bit for bit.
 
-    The recursion runs compiled here for a float64 ``x`` of one or two
-    dimensions filtered along its first axis, float ``b`` and ``a`` with
+    The recursion runs compiled here for a C-ordered float64 ``x`` of one or
+    two dimensions filtered along its first axis, float ``b`` and ``a`` with
     ``a[0] == 1`` and ``len(a) >= 2``, and no ``zi``; anything else goes to
     SciPy.
 
@@ -131,14 +135,14 @@ def lfilter(b, a, x, axis=-1, zi=None):
     order = max(aa.size, bb.size)
     bb = np.concatenate([bb, np.zeros(order - bb.size)])
     aa = np.concatenate([aa, np.zeros(order - aa.size)])
-    return _lfilter_columns(bb, aa, np.ascontiguousarray(cols)).reshape(x.shape)
+    return _lfilter_columns(bb, aa, cols).reshape(x.shape)  # C order, as SciPy's
 
 
 def sosfilt(sos, x, axis=-1, zi=None):
     """``scipy.signal.sosfilt(sos, x, axis, zi)``, bit for bit.
 
-    Compiled here for a float64 ``x`` of one or two dimensions filtered along
-    its first axis, a float ``sos`` (sections, 6) with ``sos[:, 3] == 1`` and no
+    Compiled here for a C-ordered float64 ``x`` of one or two dimensions
+    filtered along its first axis, a float ``sos`` (sections, 6) with ``sos[:, 3] == 1`` and no
     ``zi``; anything else goes to SciPy.
 
     Parameters
@@ -162,7 +166,10 @@ def sosfilt(sos, x, axis=-1, zi=None):
     if cols is None or s.dtype != np.float64 or s.ndim != 2 or s.shape[1] != 6 or s.shape[0] < 1 \
             or not (s[:, 3] == 1.0).all():
         return _scipy_signal().sosfilt(sos, x, axis=axis, zi=zi)
-    return _sosfilt_columns(np.ascontiguousarray(s), np.ascontiguousarray(cols)).reshape(x.shape)
+    # SciPy filters a C-ordered copy with the signals as rows and hands back its transpose: the same memory order
+    # here (later sums and products over the result take their terms in the order its layout gives)
+    y = _sosfilt_columns(np.ascontiguousarray(s), cols)
+    return y[0] if x.ndim == 1 else y.T
 
 
 def _design_path():

@@ -25,12 +25,17 @@ def x2():
     ([1.0, 2.0, 3.0, 4.0], [1.0, 0.1]),
 ])
 def test_lfilter_is_scipys_bits(b, a, x2):
-    out = _signal.lfilter(b, a, x2, axis=0)
-    ref = sp.lfilter(b, a, x2, axis=0)
-    assert out.shape == ref.shape and out.dtype == ref.dtype and out.tobytes() == ref.tobytes()
     x1 = np.ascontiguousarray(x2[:, 1])
-    assert _signal.lfilter(b, a, x1).tobytes() == sp.lfilter(b, a, x1).tobytes()
-    assert _signal.lfilter(b, a, x2[::2, 2]).tobytes() == sp.lfilter(b, a, x2[::2, 2]).tobytes()  # a strided view
+    for out, ref in ((_signal.lfilter(b, a, x2, axis=0), sp.lfilter(b, a, x2, axis=0)),
+                     (_signal.lfilter(b, a, x1), sp.lfilter(b, a, x1)),
+                     (_signal.lfilter(b, a, x2[::2, 2]), sp.lfilter(b, a, x2[::2, 2]))):  # a strided view: SciPy's
+        assert _same(out, ref)
+
+
+def _same(out, ref):
+    """The same bytes in the same memory layout (later sums over the result take their terms in that order)."""
+    return (out.shape == ref.shape and out.dtype == ref.dtype and out.strides == ref.strides
+            and out.tobytes(order="A") == ref.tobytes(order="A"))
 
 
 def test_lfilter_hands_the_rest_to_scipy(x2):
@@ -52,9 +57,9 @@ def test_sosfilt_and_butter_are_scipys_bits(band, x2, tmp_path, monkeypatch):
     sos = _signal.butter(4, wn, btype="bandpass", output="sos")
     ref = sp.butter(4, wn, btype="bandpass", output="sos")
     assert sos.tobytes() == ref.tobytes()
-    assert _signal.sosfilt(sos, x2, axis=0).tobytes() == sp.sosfilt(ref, x2, axis=0).tobytes()
+    assert _same(_signal.sosfilt(sos, x2, axis=0), sp.sosfilt(ref, x2, axis=0))  # SciPy's is Fortran-ordered
     impulse = np.r_[1.0, np.zeros(4095)]
-    assert _signal.sosfilt(sos, impulse).tobytes() == sp.sosfilt(ref, impulse).tobytes()
+    assert _same(_signal.sosfilt(sos, impulse), sp.sosfilt(ref, impulse))
     # anything else is SciPy's
     assert np.array_equal(_signal.sosfilt(sos, x2, axis=1), sp.sosfilt(ref, x2, axis=1))
     assert np.array_equal(_signal.sosfiltfilt(sos, x2, axis=0), sp.sosfiltfilt(ref, x2, axis=0))
