@@ -1,31 +1,38 @@
-"""What ``python -m mwd simulate`` costs on top of the run itself, warm and cold.
+"""What ``python -m mwd simulate`` costs on top of the run itself, measured side by side, warm and cold.
 
-Measured, with the load average printed beside each figure (the machine's
-other work slows every figure; compare the figures of one run of the script):
+For each filter asked for (``--filter ekf``, ``--filter ukf`` (the default) or
+``--filter ekf,ukf``), after one untimed run of each (numba's cache warm):
 
-* ``import``: what ``simulate`` imports in a fresh interpreter (numpy,
-  pandas, scipy, numba and the package's modules), best of 3, and
-  ``python -m mwd --help`` (which imports none of them);
-* ``in-process``: :func:`mwd.scenarios.run` of Case 1 in a process that has
-  already run it once (kernels loaded), best of 2; once more with
-  ``smooth=True``, the work the command does with ``--out`` for the UKF and the
-  EKF (the Rauch-Tung-Striebel smoother for ``survey.csv``); and in the same
-  process the outputs the command writes: ``rms.csv`` and ``estimates.csv``
-  (:func:`mwd.files.csv_text`), ``survey.csv`` and the two figures
-  (:func:`mwd.plots.save_result_figures`);
-* ``command``: ``python -m mwd simulate case1 --filter F --out DIR`` wall
-  time, best of 2, warm numba cache; the overhead is the command's time less
-  the in-process run (goal: at most 1.5 s);
-* ``cold`` (``--cold``): the command with ``NUMBA_CACHE_DIR`` pointing at an
-  empty folder, so that numba compiles every kernel (goal: under 20 s), and
-  whether stderr carried the "compiling once" line.
+* ``in-process``: :func:`mwd.scenarios.run` of Case 1 in this process (kernels
+  loaded), and ``command``: ``python -m mwd simulate case1 --filter F --out
+  DIR`` in a fresh interpreter, alternately, ``--pairs`` times (default 3 for
+  the EKF, 2 for the UKFs), so that both meet the same load; printed: the best
+  wall and CPU time of each, the difference of the bests and the median of the
+  differences pair by pair (the goal: the command at most 1.5 s more than the
+  in-process run);
+* the parts of the command's extra work, in this process: the same run with
+  ``smooth=True`` (the smoother behind ``survey.csv``), ``rms.csv`` and
+  ``estimates.csv`` (:func:`mwd.files.csv_text`), ``survey.csv`` and the two
+  figures (:func:`mwd.plots.save_result_figures`, matplotlib's import apart);
+* the command's own timeline, one run through a wrapper that times its
+  phases (imports, the run, what follows it, the wait for the figures'
+  child process) and the CPU of its child processes;
+* ``import``: what ``simulate`` imports in a fresh interpreter, best of 3, and
+  ``python -m mwd --help`` (which imports none of it);
+* ``--cold``: the command with ``NUMBA_CACHE_DIR`` pointing at an empty folder
+  (numba compiles every kernel; goal: under 20 s), and whether stderr carried
+  the "compiling once" line.
 
-Run (``PYTHONPATH=.`` for a working copy that is not the installed one):
-``.venv/bin/python benchmarks/bench_cli.py [--filter ukf|ekf] [--cold]``
+The machine's load average is printed beside the figures: other work slows
+every wall time, the CPU times far less; compare figures of one run of the
+script. The command runs the ``mwd`` this script imports (``PYTHONPATH``).
+
+Run: ``PYTHONPATH=. .venv/bin/python benchmarks/bench_cli.py [--filter ekf,ukf] [--pairs N] [--cold]``
 """
 
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -43,7 +50,7 @@ def _children_cpu():
 
 
 def wall(cmd, env=None, cwd=None):
-    """Wall time of a command, its output, and the CPU time (user + system) it used."""
+    """Wall time of a command, its output, and the CPU time (user + system) it and its children used."""
     c0 = _children_cpu()
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
@@ -53,87 +60,142 @@ def wall(cmd, env=None, cwd=None):
     return time.perf_counter() - t0, p
 
 
-def in_process(filter_name):
-    """Best of 2 of scenarios.run after a warm-up, then the outputs the command writes."""
+def timed(fn):
+    """``(wall s, CPU s of this process, value)`` of ``fn()``."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    v = fn()
+    return time.perf_counter() - t0, time.process_time() - c0, v
+
+
+#: the command's timeline: the phases of mwd.cli.main, timed from inside (the names a version lacks are skipped)
+_TIMELINE = r"""
+import resource, sys, time
+T0 = time.perf_counter(); last = [T0, time.process_time()]; log = []
+def lap(what):
+    t, c = time.perf_counter(), time.process_time()
+    log.append((what, t - T0, t - last[0], c - last[1])); last[:] = [t, c]
+from mwd import cli
+cli._import_numerics()
+lap("imports")
+from mwd import files, scenarios
+def wrap(owner, name, label):
+    f = getattr(owner, name, None)
+    if f is None:
+        return
+    def g(*a, **k):
+        lap("(before " + label + ")")
+        r = f(*a, **k)
+        lap(label)
+        return r
+    setattr(owner, name, g)
+wrap(scenarios, "run", "the run (scenarios.run)")
+wrap(scenarios, "smooth_result", "the smoother")
+wrap(getattr(cli, "_Child", None), "result", "waiting for the figures' child")
+wrap(files.OutputFolder, "commit", "moving the outputs into place")
+code = cli.main(sys.argv[1:])
+lap("(to the end)")
+r = resource.getrusage(resource.RUSAGE_CHILDREN)
+for what, at, w, c in log:
+    print(f"  |   {what:40s} wall {w:5.2f} s, CPU {c:5.2f} s   (at {at:5.2f} s)")
+print(f"  |   {'child processes (the figures)':40s}              CPU {r.ru_utime + r.ru_stime:5.2f} s")
+sys.exit(code)
+"""
+
+
+def in_process_parts(scn, name):
+    """The parts of the command's extra work, in this process (after a run of the same filter)."""
     from mwd import cli, files, metrics, plots, scenarios, survey_table
 
-    scn = scenarios.load_scenario("case1")
-    scenarios.run(scn, filter_name)
-    best = None
-    for _ in range(2):
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = scenarios.run(scn, filter_name)
-        t, c = time.perf_counter() - t0, time.process_time() - c0
-        if best is None or t < best[0]:
-            best = (t, res.timings, c)
-        if _ == 0:
-            del res
-    # the command writes the smoothed survey too (smooth=True for the UKF and the EKF): the same work in-process
-    smooth = filter_name in ("ukf", "ekf")
-    t_smooth = None
+    smooth = name in ("ukf", "ekf")
+    out = {}
     if smooth:
-        del res
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = scenarios.run(scn, filter_name, smooth=True)
-        t_smooth = (time.perf_counter() - t0, time.process_time() - c0, res.timings.get("smoother", 0.0))
-    # (the package before csv_text: pandas' own writer, for a before/after comparison)
+        w, c, res = timed(lambda: scenarios.run(scn, name, smooth=True))
+        out["run with smooth=True"] = (w, c, f"smoother {res.timings.get('smoother', 0.0):.2f} s wall")
+    else:
+        res = scenarios.run(scn, name)
     csv_text = getattr(files, "csv_text", lambda f: f.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
     with tempfile.TemporaryDirectory() as tmp:
         table = res.rms.to_frame(name="x").T.reset_index(drop=True)[list(metrics.RMS_COLUMNS)]
-        t0 = time.perf_counter()
-        Path(tmp, "rms.csv").write_text(csv_text(table))
-        Path(tmp, "estimates.csv").write_text(csv_text(cli._estimates_frame(res)))
-        t_csv = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        survey_table.run_survey(res, None)
-        t_survey = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        plots.save_result_figures(res, tmp)
-        t_fig = time.perf_counter() - t0
-    return best, t_smooth, t_csv, t_survey, t_fig
+
+        def write_csv():
+            Path(tmp, "rms.csv").write_text(csv_text(table))
+            Path(tmp, "estimates.csv").write_text(csv_text(cli._estimates_frame(res)))
+
+        out["rms.csv + estimates.csv"] = timed(write_csv)[:2] + ("",)
+        out["survey.csv (survey_table.run_survey)"] = timed(lambda: survey_table.run_survey(res, None))[:2] + ("",)
+
+        def import_matplotlib():
+            import matplotlib
+
+            matplotlib.use("Agg", force=False)
+            import matplotlib.pyplot  # noqa: F401
+
+        out["importing matplotlib"] = timed(import_matplotlib)[:2] + ("",)
+        out["the two figures"] = timed(lambda: plots.save_result_figures(res, tmp))[:2] + ("",)
+    return out
+
+
+def side_by_side(name, pairs, py, cwd, env):
+    from mwd import scenarios
+
+    scn = scenarios.load_scenario("case1")
+    runs, cmds = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", name, "--out", str(Path(tmp) / "out")]
+        scenarios.run(scn, name)  # warm: this process' kernels loaded, numba's cache written
+        wall(cmd, env=env, cwd=cwd)
+        for _ in range(pairs):
+            w, c, res = timed(lambda: scenarios.run(scn, name))
+            runs.append((w, c, res.timings))
+            del res
+            cmds.append(wall(cmd, env=env, cwd=cwd))
+        timeline = subprocess.run([py, "-c", _TIMELINE] + cmd[3:], capture_output=True, text=True, env=env, cwd=cwd)
+    best_run = min(runs, key=lambda r: r[0])
+    best_cmd = min(cmds, key=lambda r: r[0])
+    parts = ", ".join(f"{k} {v:.2f}" for k, v in best_run[2].items())
+    diffs = [c[0] - r[0] for r, c in zip(runs, cmds)]
+    cpu_diffs = [c[1].cpu - r[1] for r, c in zip(runs, cmds)]
+    print(f"\nCase 1, {name.upper()}, {pairs} pairs side by side ({load()}):")
+    print(f"  in-process scenarios.run, best          {best_run[0]:6.2f} s wall, CPU {best_run[1]:6.2f} s   ({parts})")
+    print(f"  python -m mwd simulate case1 --filter {name} --out DIR, best   {best_cmd[0]:6.2f} s wall, "
+          f"CPU {best_cmd[1].cpu:6.2f} s")
+    print(f"  the command less the run: best - best   {best_cmd[0] - best_run[0]:6.2f} s wall, "
+          f"CPU {best_cmd[1].cpu - best_run[1]:6.2f} s   (goal <= 1.5 s)")
+    print(f"                            pair by pair  {statistics.median(diffs):6.2f} s wall (median; "
+          f"{', '.join(f'{d:.2f}' for d in diffs)}), CPU {statistics.median(cpu_diffs):.2f} s")
+    print("  its parts, in this process:")
+    for k, (w, c, note) in in_process_parts(scn, name).items():
+        print(f"    {k:40s} wall {w:5.2f} s, CPU {c:5.2f} s" + (f"   ({note})" if note else ""))
+    print(f"  the command's timeline (one more run, {load()}):")
+    lines = ["  " + line[4:] for line in timeline.stdout.splitlines() if line.startswith("  | ")]  # not the command's
+    print("\n".join(lines) if timeline.returncode == 0 else f"    failed: {timeline.stderr[-500:]}")
 
 
 def main():
     args = sys.argv[1:]
-    name = args[args.index("--filter") + 1] if "--filter" in args else "ukf"
+    names = (args[args.index("--filter") + 1] if "--filter" in args else "ukf").split(",")
+    pairs = int(args[args.index("--pairs") + 1]) if "--pairs" in args else None
     py = sys.executable
-    here = os.getcwd()
     import mwd
 
+    root = str(Path(mwd.__file__).resolve().parent.parent)  # the command imports this very mwd
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([root] + [p for p in os.environ.get("PYTHONPATH", "").split(
+        os.pathsep) if p]))
     print(f"mwd from {os.path.dirname(mwd.__file__)}; {os.cpu_count()} CPUs; {load()}")
-    # what the simulate command imports (the command line imports the numerical modules only for a command)
     code = "from mwd import cli; getattr(cli, '_import_numerics', lambda: None)()"
-    imp, p = min((wall([py, "-c", code], cwd=here) for _ in range(3)), key=lambda r: r[0])
+    imp, p = min((wall([py, "-c", code], env=env, cwd=root) for _ in range(3)), key=lambda r: r[0])
     print(f"simulate's imports in a fresh interpreter    {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
-    hlp, p = min((wall([py, "-m", "mwd", "--help"], cwd=here) for _ in range(3)), key=lambda r: r[0])
+    hlp, p = min((wall([py, "-m", "mwd", "--help"], env=env, cwd=root) for _ in range(3)), key=lambda r: r[0])
     print(f"python -m mwd --help                          {hlp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
-    (t_run, timings, c_run), t_smooth, t_csv, t_survey, t_fig = in_process(name)
-    parts = ", ".join(f"{k} {v:.2f}" for k, v in timings.items())
-    print(f"in-process Case 1 {name.upper()} (best of 2)           {t_run:6.2f} s, CPU {c_run:6.2f} s   "
-          f"({parts}; {load()})")
-    if t_smooth is not None:
-        print(f"  the same with smooth=True (as the command)  {t_smooth[0]:6.2f} s, CPU {t_smooth[1]:6.2f} s   "
-              f"(smoother {t_smooth[2]:.2f} s)")
-    print(f"  writing rms.csv + estimates.csv             {t_csv:6.2f} s")
-    print(f"  survey.csv (mwd.survey_table.run_survey)    {t_survey:6.2f} s")
-    print(f"  the two figures                             {t_fig:6.2f} s")
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", name, "--out", str(Path(tmp) / "out")]
-        t_cmd, p = min((wall(cmd, cwd=here) for _ in range(2)), key=lambda r: r[0])
-        print(f"python -m mwd simulate case1 --filter {name} (warm, best of 2) {t_cmd:6.2f} s, CPU {p.cpu:6.2f} s   "
-              f"({load()})")
-        print(f"  overhead over the in-process run            {t_cmd - t_run:6.2f} s, CPU {p.cpu - c_run:6.2f} s   "
-              "(goal <= 1.5 s)")
-        if t_smooth is not None:
-            print(f"  overhead over the in-process smooth=True run {t_cmd - t_smooth[0]:5.2f} s, "
-                  f"CPU {p.cpu - t_smooth[1]:6.2f} s   (imports, kernel loading, CSV, survey, figures)")
-        if "--cold" in args:
-            env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache"))
-            t_cold, p = wall(cmd, env=env, cwd=here)
+    for name in names:
+        side_by_side(name, pairs or (3 if name == "ekf" else 2), py, root, env)
+    if "--cold" in args:
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", names[0], "--out", str(Path(tmp) / "out")]
+            t_cold, p = wall(cmd, env=dict(env, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache")), cwd=root)
             note = "compiling the numerical kernels once" in p.stderr
-            print(f"cold (empty NUMBA_CACHE_DIR)                  {t_cold:6.2f} s, CPU {p.cpu:6.2f} s   "
-                  f"(goal < 20 s; {load()}); "
-                  f"note on stderr: {'yes' if note else 'NO'}")
+            print(f"\ncold (empty NUMBA_CACHE_DIR), {names[0]}          {t_cold:6.2f} s, CPU {p.cpu:6.2f} s   "
+                  f"(goal < 20 s; {load()}); note on stderr: {'yes' if note else 'NO'}")
 
 
 if __name__ == "__main__":
