@@ -23,7 +23,7 @@ from numba import njit
 
 from ._kernels.filters import boxplus_kernel
 from ._kernels.filters import cholesky as _cholesky
-from ._kernels.filters import error_transition
+from ._kernels.filters import add_into, error_transition, set_mat, set_vec, symmetrize
 from ._kernels.strapdown import propagate_batch_serial
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, stack_epoch
@@ -100,26 +100,29 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 pdth[0, a] = dtheta[k_prev - 1, a]
                 pdv[0, a] = dv[k_prev - 1, a]
         else:
-            pdth[:] = 0.0
-            pdv[:] = 0.0
+            for a in range(3):
+                pdth[0, a] = 0.0
+                pdv[0, a] = 0.0
         T = dt * (k - k_prev)
         q_start = q[0].copy()
         # the one state, by the UKF's own compiled propagation (numba compiles the mechanization once for both)
         propagate_batch_serial(q, v, pos, pdth, pdv, dtheta[k_prev:k], dv[k_prev:k], dt, bg, ba)
         Phi = error_transition(q_start, q[0], mid, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
         if aug:
-            Phi_aug[:NX, :NX] = Phi
+            for a in range(NX):
+                for b in range(NX):
+                    Phi_aug[a, b] = Phi[a, b]
             for s in range(NA):
                 f = 0.0 if (resets and aug_reset[j, s]) else math.exp(-T / aug_tau[s])
                 fac[s] = f
                 Phi_aug[NX + s, NX + s] = f
                 aug_x[s] *= f
             Phi = Phi_aug
-            P[:, :] = Phi @ P @ Phi.T
+            set_mat(P, Phi @ P @ Phi.T)
             for s in range(NA):
                 P[NX + s, NX + s] += aug_sigma[s] ** 2 * (1.0 - fac[s] * fac[s])
         else:
-            P[:, :] = Phi @ P @ Phi.T
+            set_mat(P, Phi @ P @ Phi.T)
         for a in range(NX):
             P[a, a] += qdiag[a] * T
         if infl.shape[0] > 0:
@@ -129,12 +132,16 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             for a in range(NX):
                 P[a, a] += gate_infl[a]
             pending = False
-        P[:, :] = 0.5 * (P + P.T)
+        symmetrize(P)
         k_prev = k
         if pred_P.shape[0] > 0:
-            pred_q[j], pred_v[j], pred_pos[j], pred_bg[j], pred_ba[j] = q[0], v[0], pos[0], bg[0], ba[0]
-            pred_P[j] = P
-            pred_phi[j] = Phi
+            set_vec(pred_q[j], q[0])
+            set_vec(pred_v[j], v[0])
+            set_vec(pred_pos[j], pos[0])
+            set_vec(pred_bg[j], bg[0])
+            set_vec(pred_ba[j], ba[0])
+            set_mat(pred_P[j], P)
+            set_mat(pred_phi[j], Phi)
         # ---- the epoch's updates, stacked in the order of the kinds
         nu_, m = stack_epoch(j, q[0], avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C)
         if nu_ > 0:
@@ -200,10 +207,16 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                         mk += 1
                 r += nr
             Rk = Rd[:m].copy()
-            if n_rej > 0:  # the epoch's update without the rejected kinds
-                H = H[keep[:mk]]
-                nu = nu[keep[:mk]]
-                Rk = Rk[keep[:mk]]
+            if n_rej > 0:  # the epoch's update without the rejected kinds (the kept rows, in order)
+                Hk = np.empty((mk, N))
+                nuk = np.empty(mk)
+                Rkk = np.empty(mk)
+                for a in range(mk):
+                    for b in range(N):
+                        Hk[a, b] = H[keep[a], b]
+                    nuk[a] = nu[keep[a]]
+                    Rkk[a] = Rk[keep[a]]
+                H, nu, Rk = Hk, nuk, Rkk
                 m = mk
                 PHt = P @ H.T
                 S = H @ PHt
@@ -219,24 +232,32 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 K = Kt.T.copy()
                 dx = (K @ nu).reshape(1, N)
                 qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
-                q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
+                set_mat(q, qn)
+                set_mat(v, vn)
+                set_mat(pos, pn)
+                set_mat(bg, bgn)
+                set_mat(ba, ban)
                 if aug:
                     for s in range(NA):
                         aug_x[s] += dx[0, NX + s]
-                IKH = I15 - K @ H
+                KH = K @ H
+                IKH = np.empty((N, N))
+                for a in range(N):
+                    for b in range(N):
+                        IKH[a, b] = I15[a, b] - KH[a, b]
                 KR = K.copy()
                 for b in range(m):
                     for a in range(N):
                         KR[a, b] *= Rk[b]
-                P[:, :] = IKH @ P @ IKH.T + KR @ K.T
-                P[:, :] = 0.5 * (P + P.T)
+                add_into(P, IKH @ P @ IKH.T, KR @ K.T)
+                symmetrize(P)
                 if not _cholesky(P, LP[:N, :N]):  # the layout of the other call: one compiled cholesky
                     return j, 1
-        out_q[j] = q[0]
-        out_v[j] = v[0]
-        out_pos[j] = pos[0]
-        out_bg[j] = bg[0]
-        out_ba[j] = ba[0]
+        set_vec(out_q[j], q[0])
+        set_vec(out_v[j], v[0])
+        set_vec(out_pos[j], pos[0])
+        set_vec(out_bg[j], bg[0])
+        set_vec(out_ba[j], ba[0])
         for a in range(NX):
             out_sigma[j, a] = math.sqrt(P[a, a])
         if aug:
@@ -244,5 +265,5 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 out_aug[j, s] = aug_x[s]
                 out_aug[j, NA + s] = math.sqrt(P[NX + s, NX + s])
         if out_cov.shape[0] > 0:
-            out_cov[j] = P
+            set_mat(out_cov[j], P)
     return -1, 0

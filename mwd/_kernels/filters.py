@@ -153,14 +153,16 @@ def slow_couplings(lat, h, ve, vn, F):
     wen = np.empty(3)
     nav_rates(lat, h, ve, vn, wie, wen)
     g = gravity(lat, h)
-    F[:] = 0.0
+    for a in range(F.shape[0]):
+        for b in range(F.shape[1]):
+            F[a, b] = 0.0
     for a in range(3):
         F[a, 3 + a] = 1.0
-    w2 = 2.0 * wie + wen
-    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
+    w20, w21, w22 = 2.0 * wie[0] + wen[0], 2.0 * wie[1] + wen[1], 2.0 * wie[2] + wen[2]
+    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w22, -w21, -w22, w20, w21, -w20
     F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
-    w1 = wie + wen
-    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
+    w10, w11, w12 = wie[0] + wen[0], wie[1] + wen[1], wie[2] + wen[2]
+    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w12, -w11, -w12, w10, w11, -w10
     F[6, 4] = 1.0 / (RM + h)
     F[7, 3] = -1.0 / (RN + h)
     F[8, 3] = -math.tan(lat) / (RN + h)
@@ -186,7 +188,8 @@ def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
         for a in range(4):
             qm[a] /= nq
     else:
-        qm[:] = q_start
+        for a in range(4):
+            qm[a] = q_start[a]
     dcm(qm, C)
     slow_couplings(pos[0], pos[2], v[0], v[1], F)
     for a in range(3):
@@ -201,7 +204,14 @@ def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
         fb[a] = fb[a] / T - ba[a]
     fn = C @ fb
     F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
-    return np.eye(15) + F * T + 0.5 * (F @ F) * T * T
+    # np.eye(15) + F * T + 0.5 * (F @ F) * T * T, element by element in that order (loops compile faster
+    # than the array expression; the product stays one BLAS call)
+    FF = F @ F
+    Phi = np.empty((15, 15))
+    for a in range(15):
+        for b in range(15):
+            Phi[a, b] = ((1.0 if a == b else 0.0) + F[a, b] * T) + 0.5 * FF[a, b] * T * T
+    return Phi
 
 
 @njit(cache=True)
@@ -244,3 +254,41 @@ def sigma_mean(q, v, pos, bg, ba, mean_d, Wc):
         for j in range(r.shape[1]):
             rw[i, j] = r[i, j] * Wc[i]
     return xq, xv, xpos, xbg, xba, r, rw
+
+
+# Element-wise helpers of the compiled filter loops: plain loops instead of slice assignments and array
+# expressions, which numba types and lowers far more slowly (and with a shape-error message per assignment);
+# the same values, bit for bit.
+
+@njit(cache=True)
+def set_vec(dst, src):
+    """``dst[:] = src`` for 1-D arrays of one length."""
+    for a in range(dst.shape[0]):
+        dst[a] = src[a]
+
+
+@njit(cache=True)
+def set_mat(dst, src):
+    """``dst[:, :] = src`` for 2-D arrays of one shape."""
+    for a in range(dst.shape[0]):
+        for b in range(dst.shape[1]):
+            dst[a, b] = src[a, b]
+
+
+@njit(cache=True)
+def symmetrize(P):
+    """``P[:, :] = 0.5 * (P + P.T)`` in place (the sum is the same in either order)."""
+    n = P.shape[0]
+    for a in range(n):
+        for b in range(a, n):
+            s = 0.5 * (P[a, b] + P[b, a])
+            P[a, b] = s
+            P[b, a] = s
+
+
+@njit(cache=True)
+def add_into(dst, A, B):
+    """``dst[:, :] = A + B`` for 2-D arrays of one shape."""
+    for a in range(dst.shape[0]):
+        for b in range(dst.shape[1]):
+            dst[a, b] = A[a, b] + B[a, b]

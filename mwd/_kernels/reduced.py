@@ -26,7 +26,8 @@ from numba import njit
 from ..updates import compiled_model, stack_epoch
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity
-from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, slow_couplings
+from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, set_mat, set_vec, slow_couplings
+from .filters import symmetrize
 from .strapdown import propagate_batch_serial
 from .units import wrap_pi as _wrap
 
@@ -43,7 +44,11 @@ def sigma_deviations(P, scale, L, D):
     positive definite.
     """
     n = P.shape[0]
-    if not cholesky(scale * P, L):
+    sP = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            sP[a, b] = scale * P[a, b]
+    if not cholesky(sP, L[:n, :n]):  # the layout of the other calls: one compiled cholesky
         return False
     for a in range(n):
         D[0, a] = 0.0
@@ -80,7 +85,10 @@ def unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, L):
         for a in range(m):
             e = Z[i, a] - zbar[a]
             dz[i, a] = _wrap(e) if ang[a] else e
-    wdz = dz * Wc.reshape(ns, 1)
+    wdz = np.empty((ns, m))
+    for i in range(ns):
+        for a in range(m):
+            wdz[i, a] = dz[i, a] * Wc[i]
     Pzz = wdz.T @ dz
     for a in range(m):
         Pzz[a, a] += Rd[a]
@@ -95,8 +103,13 @@ def unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, L):
     Kt = np.linalg.solve(Lm, Pxz.T)
     Kt = np.linalg.solve(Lm.T, Kt)
     K = Kt.T.copy()
-    Pn = P - K @ Pzz @ K.T
-    Pn = 0.5 * (Pn + Pn.T)
+    KPK = K @ Pzz @ K.T
+    n = P.shape[0]
+    Pn = np.empty((n, n))
+    for a in range(n):
+        for b in range(n):
+            Pn[a, b] = P[a, b] - KPK[a, b]
+    symmetrize(Pn)
     return True, K @ nu, Pn, nu, Pzz
 
 
@@ -271,8 +284,9 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
                 pdth[0, a] = dtheta[k_prev - 1, a]
                 pdv[0, a] = dv[k_prev - 1, a]
         else:
-            pdth[:] = 0.0
-            pdv[:] = 0.0
+            for a in range(3):
+                pdth[0, a] = 0.0
+                pdv[0, a] = 0.0
         T = dt * (k - k_prev)
         q_start = q[0].copy()
         if mode == PREINTEGRATED:
@@ -290,15 +304,24 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
             md = (Wm.reshape(1, ns) @ d0)
             qm, vm, pm, bgm, bam = boxplus_kernel(qX[0], vX[0], pX[0], bgX[0], baX[0], md)
             r = boxminus_kernel(qX, vX, pX, bgX, baX, qm[0], vm[0], pm[0], bgm[0], bam[0])
-            P[:, :] = (r * Wc.reshape(ns, 1)).T @ r
-            q[:], v[:], pos[:], bg[:], ba[:] = qm, vm, pm, bgm, bam
+            rw = np.empty((ns, N))
+            for i in range(ns):
+                for a in range(N):
+                    rw[i, a] = r[i, a] * Wc[i]
+            set_mat(P, rw.T @ r)
+            set_mat(q, qm)
+            set_mat(v, vm)
+            set_mat(pos, pm)
+            set_mat(bg, bgm)
+            set_mat(ba, bam)
         else:
             # the EKF's transition matrix (mwd._ekf.ekf_run), at the propagated position and velocity
-            Phi = error_transition(q_start, q[0], True, pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
-            P[:, :] = Phi @ P @ Phi.T
+            # (np.bool_: the EKF's argument type, not the literal True, so that one compiled copy serves both)
+            Phi = error_transition(q_start, q[0], np.bool_(True), pos[0], v[0], ba[0], dv, k_prev, k, T, F, C)
+            set_mat(P, Phi @ P @ Phi.T)
         for a in range(N):
             P[a, a] += qdiag[a] * T
-        P[:, :] = 0.5 * (P + P.T)
+        symmetrize(P)
         k_prev = k
         # ---- the epoch's updates, stacked in the order of the kinds
         nu_, m = stack_epoch(j, q[0], avail, rows, tab_z, tab_r, tab_aux, angles, z, Rd, ang, kinds, nrow, counts, C)
@@ -324,17 +347,21 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
                 out_nis[j, kinds[u]] = vk @ x
                 rr += nr
             qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx.reshape(1, N))
-            q[:], v[:], pos[:], bg[:], ba[:] = qn, vn, pn, bgn, ban
-            P[:, :] = Pn
-            if not cholesky(P, L):
+            set_mat(q, qn)
+            set_mat(v, vn)
+            set_mat(pos, pn)
+            set_mat(bg, bgn)
+            set_mat(ba, ban)
+            set_mat(P, Pn)
+            if not cholesky(P, L[:N, :N]):  # the layout of the other calls: one compiled cholesky
                 return j, 3
-        out_q[j] = q[0]
-        out_v[j] = v[0]
-        out_pos[j] = pos[0]
-        out_bg[j] = bg[0]
-        out_ba[j] = ba[0]
+        set_vec(out_q[j], q[0])
+        set_vec(out_v[j], v[0])
+        set_vec(out_pos[j], pos[0])
+        set_vec(out_bg[j], bg[0])
+        set_vec(out_ba[j], ba[0])
         for a in range(N):
             out_sigma[j, a] = math.sqrt(P[a, a])
         if out_cov.shape[0] > 0:
-            out_cov[j] = P
+            set_mat(out_cov[j], P)
     return -1, 0
