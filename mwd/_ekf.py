@@ -23,7 +23,7 @@ from numba import njit
 
 from ._kernels.filters import boxplus_kernel
 from ._kernels.filters import cholesky as _cholesky
-from ._kernels.filters import add_into, error_transition, set_mat, set_vec, symmetrize
+from ._kernels.filters import add_into, error_transition, set_mat, set_vec, solve, symmetrize
 from ._kernels.strapdown import propagate_batch_serial
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, stack_epoch
@@ -191,8 +191,8 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
             for u in range(nu_):
                 nr = nrow[u]
                 vk = nu[r:r + nr].copy()
-                # as np.linalg.solve(Sk, vk), with the argument layouts of the gain's solves: one compiled solve
-                nis_u = vk @ np.linalg.solve(S[r:r + nr, r:r + nr], vk.reshape(1, nr).T)[:, 0].copy()
+                # as np.linalg.solve(Sk, vk): the same LAPACK call
+                nis_u = vk @ solve(S[r:r + nr, r:r + nr], vk.reshape(1, nr).T)[:, 0].copy()
                 out_nis[j, kinds[u]] = nis_u
                 if nis_u > gate[kinds[u]] and in_a_row[kinds[u]] < max_consecutive:
                     out_rej[j, kinds[u]] = True
@@ -227,8 +227,8 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                     return j, 0
             if m > 0:
                 # K = P H^T S^-1, from S = L L^T
-                Kt = np.linalg.solve(Lm, PHt.T)
-                Kt = np.linalg.solve(Lm.T, Kt)
+                Kt = solve(Lm, PHt.T)
+                Kt = solve(Lm.T, Kt)
                 K = Kt.T.copy()
                 dx = (K @ nu).reshape(1, N)
                 qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)

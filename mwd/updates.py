@@ -565,7 +565,7 @@ def compiled_images(codes, rows, aux, q, v, pos, r0, Cen, m):
     C = np.empty((3, 3))
     tmp = np.empty(3)
     for i in range(s):
-        r = 0
+        r = np.int64(0)  # not the literal 0, for which numba would compile compiled_model once more
         for u in range(codes.shape[0]):
             compiled_model(codes[u], q[i], v[i], pos[i], aux[codes[u]], r0, Cen, out[i], r, rows[u], C, tmp)
             r += rows[u]

@@ -10,6 +10,17 @@ import math
 import numpy as np
 from numba import njit
 
+try:  # numba's own LAPACK binding, as its np.linalg.solve calls it
+    from numba.core import types as _nb_types
+    from numba.np import linalg as _nb_linalg
+
+    _nb_linalg.ensure_lapack()
+    _xgesv = _nb_linalg._LAPACK().numba_xgesv(_nb_types.float64)
+    _F_INT = _nb_linalg.F_INT_nptype
+    _KIND_D = ord(_nb_linalg.get_blas_kind(_nb_types.float64, "solve"))
+except (ImportError, AttributeError, TypeError):  # another numba's internals: its np.linalg.solve below
+    _xgesv = None
+
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity, local_nev, nav_rates, radii
 from .units import wrap_2pi
@@ -292,3 +303,49 @@ def add_into(dst, A, B):
     for a in range(dst.shape[0]):
         for b in range(dst.shape[1]):
             dst[a, b] = A[a, b] + B[a, b]
+
+
+if _xgesv is not None:
+    @njit(cache=True)
+    def solve(a, b):
+        """``np.linalg.solve(a, b)`` for ``a`` (n, n) and ``b`` (n, k) float64: LAPACK's ``dgesv`` on
+        Fortran-ordered copies, the call numba's ``np.linalg.solve`` makes (so the same bits), without the
+        shape-error and layout code that makes numba's version slow to compile. Returns (n, k), Fortran order.
+        """
+        n = a.shape[0]
+        nrhs = b.shape[1]
+        if a.shape[1] != n or b.shape[0] != n:
+            raise ValueError("solve: a must be (n, n) and b (n, k)")
+        acpy = np.empty((n, n)).T
+        bcpy = np.empty((nrhs, n)).T
+        for j in range(n):
+            for i in range(n):
+                x = a[i, j]
+                if not np.isfinite(x):
+                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+                acpy[i, j] = x
+        for j in range(nrhs):
+            for i in range(n):
+                x = b[i, j]
+                if not np.isfinite(x):
+                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+                bcpy[i, j] = x
+        if n == 0:
+            return bcpy
+        ipiv = np.empty(n, dtype=_F_INT)
+        r = _xgesv(_KIND_D, n, nrhs, acpy.ctypes, n, ipiv.ctypes, bcpy.ctypes, n)
+        if r != 0:
+            raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+        _keep_alive(acpy, ipiv)
+        return bcpy
+else:
+    @njit(cache=True)
+    def solve(a, b):
+        """``np.linalg.solve(a, b)`` (numba's)."""
+        return np.linalg.solve(a, b)
+
+
+@njit(cache=True)
+def _keep_alive(a, b):
+    """Uses the arrays after the LAPACK call (so that they are alive during it)."""
+    return a.shape[0] + b.shape[0]

@@ -27,7 +27,7 @@ from ..updates import compiled_model, stack_epoch
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity
 from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, set_mat, set_vec, slow_couplings
-from .filters import symmetrize
+from .filters import solve, symmetrize
 from .strapdown import propagate_batch_serial
 from .units import wrap_pi as _wrap
 
@@ -100,8 +100,8 @@ def unscented_update(P, D, Z, Wm, Wc, z, Rd, ang, m, L):
     Lm = L[:m, :m]
     if not cholesky(Pzz, Lm):
         return False, np.zeros(P.shape[0]), P, nu, Pzz
-    Kt = np.linalg.solve(Lm, Pxz.T)
-    Kt = np.linalg.solve(Lm.T, Kt)
+    Kt = solve(Lm, Pxz.T)
+    Kt = solve(Lm.T, Kt)
     K = Kt.T.copy()
     KPK = K @ Pzz @ K.T
     n = P.shape[0]
@@ -342,8 +342,8 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
             for u in range(nu_):
                 nr = nrow[u]
                 vk = nu[rr:rr + nr].copy()
-                # as np.linalg.solve(Sk, vk), with the argument layouts of the gain's solves: one compiled solve
-                x = np.linalg.solve(Pzz[rr:rr + nr, rr:rr + nr], vk.reshape(1, nr).T)[:, 0].copy()
+                # as np.linalg.solve(Sk, vk): the same LAPACK call
+                x = solve(Pzz[rr:rr + nr, rr:rr + nr], vk.reshape(1, nr).T)[:, 0].copy()
                 out_nis[j, kinds[u]] = vk @ x
                 rr += nr
             qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx.reshape(1, N))
