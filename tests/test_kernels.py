@@ -454,3 +454,86 @@ def test_triad_compose_against_numpy(rng):
     same = ksens.triad_compose(f, f, *args[2:], extra, noise, noise_scale, vib_noise, limit, dt, np.empty((n, 3)))
     over_f = ksens.triad_compose(f2, f2, *args[2:], extra, noise, noise_scale, vib_noise, limit, dt, f2)
     assert np.array_equal(over_f, same)
+
+
+def test_chunked_parallel_kernels_cover_every_sample_once(rng):
+    # triad_compose and arc_eval run their samples in chunks of _CHUNK: across chunk boundaries each sample is
+    # what a run over that sample alone gives, bit for bit (none skipped, none done twice)
+    n = 2 * ksens._CHUNK + 7
+    u, f = rng.normal(0, 1, (n, 3)), rng.normal(0, 5, (n, 3))
+    T, Tdot, V = rng.normal(20, 5, n), rng.normal(0, 0.01, n), rng.uniform(0, 3, n)
+    rest = (rng.normal(0, 1e-3, 3), rng.normal(0, 1e-4, 3), rng.normal(0, 1e-3, (3, 3)), rng.normal(0, 1e-2, 3),
+            rng.normal(0, 1e-4, 3), np.array([1.0, -1.0, 1.0]), 1e-4, 2e-3, np.array([-1.0, 1.0, 1.0]))
+    noise = rng.normal(0, 1, (n, 3))
+    out = ksens.triad_compose(u, f, T, Tdot, V, *rest, np.zeros((0, 3)), noise, 0.05, 0.3, 2.5, 0.01,
+                              np.full((n, 3), np.nan))
+    assert np.isfinite(out).all()
+    for i in (0, ksens._CHUNK - 1, ksens._CHUNK, 2 * ksens._CHUNK, n - 1):
+        one = ksens.triad_compose(u[i:i + 1], f[i:i + 1], T[i:i + 1], Tdot[i:i + 1], V[i:i + 1], *rest,
+                                  np.zeros((0, 3)), noise[i:i + 1], 0.05, 0.3, 2.5, 0.01, np.empty((1, 3)))
+        np.testing.assert_array_equal(out[i], one[0])
+    s = survey.Survey.from_degrees([0, 100, 250, 400], [0, 10, 35, 80], [0, 40, 45, 300])
+    md = np.sort(rng.uniform(s.md[0], s.md[-1], 2 * ksurv._CHUNK + 3))
+    k = np.clip(np.searchsorted(s.md, md, side="right") - 1, 0, s.md.size - 2)
+    geo = (s.md, survey.direction_nev(s.inc, s.azi), survey.dogleg(s.inc[:-1], s.azi[:-1], s.inc[1:], s.azi[1:]),
+           s.positions(), s.azi)
+    whole = ksurv.arc_eval(md, k, *geo)
+    for i in (0, ksurv._CHUNK - 1, ksurv._CHUNK, md.size - 1):
+        for a, b in zip(whole, ksurv.arc_eval(md[i:i + 1], k[i:i + 1], *geo)):
+            np.testing.assert_array_equal(a[i], b[0])
+
+
+# --------------------------------------------------------------------------- the filter loops' helpers
+
+
+def test_solve_is_numbas_linalg_solve_bit_for_bit(rng):
+    # kfilt.solve makes numba's np.linalg.solve's LAPACK call (dgesv on Fortran-ordered copies): the same bits,
+    # on the layouts the filter loops pass (a lower Cholesky factor, its transpose, a block of S; b transposed)
+    import numba
+
+    ref = numba.njit(lambda a, b: np.linalg.solve(a, b))
+    for n in (1, 3, 7, 15):
+        for _ in range(20):
+            S = _spd(rng, 15)[:n, :n]
+            L = np.linalg.cholesky(S)
+            B = rng.normal(size=(15, n))
+            for a, b in ((L, B.T), (L.T, B.T), (S, B[:1].T), (L, np.asfortranarray(B.T))):
+                x = kfilt.solve(a, b)
+                np.testing.assert_array_equal(x, ref(a, b))
+                np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-9 * np.abs(b).max())
+    with pytest.raises(np.linalg.LinAlgError):
+        kfilt.solve(np.zeros((3, 3)), np.ones((3, 1)))
+    bad = np.eye(3)
+    bad[1, 2] = np.nan
+    with pytest.raises(np.linalg.LinAlgError):
+        kfilt.solve(bad, np.ones((3, 1)))
+
+
+def test_elementwise_helpers_are_the_array_expressions(rng):
+    P = rng.normal(size=(15, 15))
+    want = 0.5 * (P + P.T)
+    kfilt.symmetrize(P)
+    np.testing.assert_array_equal(P, want)
+    A, B, out = rng.normal(size=(4, 5)), rng.normal(size=(4, 5)), np.empty((4, 5))
+    kfilt.add_into(out, A, B)
+    np.testing.assert_array_equal(out, A + B)
+    kfilt.set_mat(out, A)
+    np.testing.assert_array_equal(out, A)
+    v = np.empty(5)
+    kfilt.set_vec(v, B[2])
+    np.testing.assert_array_equal(v, B[2])
+
+
+@pytest.mark.parametrize("mid", [True, False])
+def test_error_transition_is_its_array_expression(rng, mid):
+    # Phi = I + F T + (F T)^2 / 2, written element by element: bit for bit the compiled array expression
+    import numba
+
+    ref = numba.njit(lambda F, T: np.eye(15) + F * T + 0.5 * (F @ F) * T * T)
+    q0, v0, p0, bg0, ba0 = _state(rng)
+    q1 = _quats(rng, 1)[0]
+    dv = rng.normal(0, 1e-3, (150, 3)) + [0.0, 0.0, 0.098]
+    F, C = np.empty((15, 15)), np.empty((3, 3))
+    Phi = kfilt.error_transition(q0, q1, mid, p0, v0, ba0, dv, 20, 120, 1.0, F, C)
+    np.testing.assert_array_equal(Phi, ref(F, 1.0))
+    assert F[3, 12] == -C[0, 0] and F[5, 2] > 0.0 and F[0, 3] == 1.0

@@ -7,13 +7,17 @@ kernels that run uses (numba writes them to its cache beside the sources).
 Makefile's ``warm``, and conftest before the test workers start) does nothing
 on a warm cache and on a cold one starts two of these at once, one per core,
 so that the test workers and the book's kernels load the kernels instead of
-each compiling them again: the EKF loop alone takes most of a minute to
-compile.
+each compiling them again. The first process compiles the kernels every run
+shares (the reference trajectory, the inverse mechanization, the sensor
+errors) and then says so through a marker file; the second waits for it
+before it starts its filters, so that it loads those kernels instead of
+compiling them a second time at the same moment.
 """
 
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 #: the filters each warm-up process runs: two processes, one per core
@@ -38,11 +42,24 @@ def scenario(folder):
     }, source="short")
 
 
-def main(filters):
+def main(filters, ready=None, wait_for=None, timeout=600.0):
+    """Run the short scenario with each filter of ``filters``.
+
+    ``ready``: a path written once the kernels every run shares are compiled (a run without a filter, the
+    station-only survey, goes first). ``wait_for``: a path to wait for (at most ``timeout`` s) before the
+    filters run.
+    """
     from mwd import scenarios
 
     with tempfile.TemporaryDirectory() as d:
         scn = scenario(d)
+        if ready is not None:
+            scenarios.run(scn, scenarios.STATIONS_ONLY)
+            Path(ready).write_text("ready\n")
+        if wait_for is not None:
+            t_end = time.monotonic() + timeout
+            while not Path(wait_for).exists() and time.monotonic() < t_end:
+                time.sleep(0.2)
         for name in filters:
             scenarios.run(scn, name, smooth=name == "ekf")
 
@@ -60,10 +77,16 @@ def warm_if_cold() -> bool:
 
     if not cache_is_cold():
         return False
-    code = (f"import sys; sys.path[:0] = [{str(here.parent)!r}, {str(here)!r}]; "
-            "import warm_kernels; warm_kernels.main(sys.argv[1:])")
-    procs = [subprocess.Popen([sys.executable, "-c", code, *names]) for names in GROUPS]
-    codes = [p.wait() for p in procs]
+    with tempfile.TemporaryDirectory() as d:
+        marker = str(Path(d) / "shared-kernels-compiled")
+        code = (f"import sys; sys.path[:0] = [{str(here.parent)!r}, {str(here)!r}]; import warm_kernels; "
+                "warm_kernels.main(sys.argv[3:], **{sys.argv[1]: sys.argv[2]})")
+        procs = [subprocess.Popen([sys.executable, "-c", code, role, marker, *names])
+                 for role, names in zip(("ready", "wait_for"), GROUPS)]
+        codes = [procs[0].wait()]
+        if codes[0] and not Path(marker).exists():  # the first failed before the marker: do not wait for it
+            Path(marker).write_text("failed\n")
+        codes.append(procs[1].wait())
     if any(codes):
         sys.stderr.write(f"tests/warm_kernels.py: status {codes}; the kernels compile where they are first used\n")
     return True

@@ -33,7 +33,7 @@ def nav_rates(lat, h, ve, vn, out_ie, out_en):
     out_en[0], out_en[1], out_en[2] = wen[0], wen[1], wen[2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def local_nev(lat, lon, h, r0, Cen, out):
     """North, East, TVD (m) into ``out`` (3,) of one geodetic position about an origin with ECEF position
     ``r0`` (3,) and ECEF-to-ENU DCM ``Cen`` (3, 3): :func:`mwd.earth.local_from_geodetic` of one point."""

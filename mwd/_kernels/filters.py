@@ -101,10 +101,13 @@ def local_nev_batch(pos, r0, Cen):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tool_angles(q, C):
     """Inclination, azimuth and gravity toolface of one attitude ``q`` (``C`` is scratch), rules of
-    :mod:`mwd.attitude`."""
+    :mod:`mwd.attitude`.
+
+    Not inlined: the update models call it in several places, and numba compiles it once instead of typing
+    and lowering a copy at each."""
     dcm(q, C)
     # NEV components of the body axes: N = row 1 (ENU), E = row 0, V = -row 2
     tN, tE, tV = C[1, 1], C[0, 1], -C[2, 1]

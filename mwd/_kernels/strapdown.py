@@ -132,9 +132,12 @@ def mechanize(q0, v0, pos0, dtheta, dv, dt, pdth0, pdv0, h_ref, hold_height, out
     return Q[:j], V[:j], P[:j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
-    """Propagate state ``i`` of a batch over all increments, in place (biases removed first)."""
+    """Propagate state ``i`` of a batch over all increments, in place (biases removed first).
+
+    Compiled once and called by both batch kernels, not inlined into each: numba would type and lower the
+    mechanization once per kernel (in the parallel one, inside its parallel loop, at a higher cost still)."""
     wie = np.empty(3)
     wen = np.empty(3)
     qa = np.empty(4)
