@@ -456,33 +456,6 @@ def test_triad_compose_against_numpy(rng):
     assert np.array_equal(over_f, same)
 
 
-def test_chunked_parallel_kernels_cover_every_sample_once(rng):
-    # triad_compose and arc_eval run their samples in chunks of _CHUNK: across chunk boundaries each sample is
-    # what a run over that sample alone gives, bit for bit (none skipped, none done twice)
-    n = 2 * ksens._CHUNK + 7
-    u, f = rng.normal(0, 1, (n, 3)), rng.normal(0, 5, (n, 3))
-    T, Tdot, V = rng.normal(20, 5, n), rng.normal(0, 0.01, n), rng.uniform(0, 3, n)
-    rest = (rng.normal(0, 1e-3, 3), rng.normal(0, 1e-4, 3), rng.normal(0, 1e-3, (3, 3)), rng.normal(0, 1e-2, 3),
-            rng.normal(0, 1e-4, 3), np.array([1.0, -1.0, 1.0]), 1e-4, 2e-3, np.array([-1.0, 1.0, 1.0]))
-    noise = rng.normal(0, 1, (n, 3))
-    out = ksens.triad_compose(u, f, T, Tdot, V, *rest, np.zeros((0, 3)), noise, 0.05, 0.3, 2.5, 0.01,
-                              np.full((n, 3), np.nan))
-    assert np.isfinite(out).all()
-    for i in (0, ksens._CHUNK - 1, ksens._CHUNK, 2 * ksens._CHUNK, n - 1):
-        one = ksens.triad_compose(u[i:i + 1], f[i:i + 1], T[i:i + 1], Tdot[i:i + 1], V[i:i + 1], *rest,
-                                  np.zeros((0, 3)), noise[i:i + 1], 0.05, 0.3, 2.5, 0.01, np.empty((1, 3)))
-        np.testing.assert_array_equal(out[i], one[0])
-    s = survey.Survey.from_degrees([0, 100, 250, 400], [0, 10, 35, 80], [0, 40, 45, 300])
-    md = np.sort(rng.uniform(s.md[0], s.md[-1], 2 * ksurv._CHUNK + 3))
-    k = np.clip(np.searchsorted(s.md, md, side="right") - 1, 0, s.md.size - 2)
-    geo = (s.md, survey.direction_nev(s.inc, s.azi), survey.dogleg(s.inc[:-1], s.azi[:-1], s.inc[1:], s.azi[1:]),
-           s.positions(), s.azi)
-    whole = ksurv.arc_eval(md, k, *geo)
-    for i in (0, ksurv._CHUNK - 1, ksurv._CHUNK, md.size - 1):
-        for a, b in zip(whole, ksurv.arc_eval(md[i:i + 1], k[i:i + 1], *geo)):
-            np.testing.assert_array_equal(a[i], b[0])
-
-
 # --------------------------------------------------------------------------- the filter loops' helpers
 
 

@@ -3,9 +3,6 @@
 import numpy as np
 from numba import njit, prange
 
-#: samples per task of the parallel loop
-_CHUNK = 16384
-
 
 @njit(cache=True, parallel=True)
 def triad_compose(u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias, v_signs, extra, noise,
@@ -21,22 +18,9 @@ def triad_compose(u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias
     three outputs are written after its inputs are read. Returns ``out``.
     """
     n = u.shape[0]
-    n_chunks = (n + _CHUNK - 1) // _CHUNK
-    for c in prange(n_chunks):  # samples are independent: one serial pass per chunk
-        _compose_chunk(c * _CHUNK, min(n, (c + 1) * _CHUNK), u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens,
-                       vib_bias, v_signs, extra, noise, noise_scale, vib_noise, limit, dt, out)
-    return out
-
-
-@njit(cache=True)
-def _compose_chunk(i0, i1, u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens, vib_bias, v_signs, extra, noise,
-                   noise_scale, vib_noise, limit, dt, out):
-    """:func:`triad_compose` of samples ``i0`` to ``i1`` (serial: numba compiles a thin parallel loop over
-    chunks far faster than the whole pass inside it)."""
-    n = u.shape[0]
     has_extra = extra.shape[0] == n
     has_noise = noise.shape[0] == n
-    for i in range(i0, i1):
+    for i in prange(n):
         tb = temp[0] * T[i] + temp[1] * T[i] * T[i] + temp[2] * Tdot[i]
         sc = noise_scale * (1.0 + vib_noise * V[i])
         e0 = e1 = e2 = w0 = w1 = w2 = 0.0
@@ -52,6 +36,7 @@ def _compose_chunk(i0, i1, u, f, T, Tdot, V, s, a, M, b0, temp, t_signs, g_sens,
         y2 = _axis(2, u2, u0, u1, u2, f[i, 2], tb, V[i], s, a, M, b0, t_signs, g_sens, vib_bias, v_signs,
                    has_extra, e2, has_noise, sc, w2, limit, dt)
         out[i, 0], out[i, 1], out[i, 2] = y0, y1, y2
+    return out
 
 
 @njit(cache=True, inline="always")

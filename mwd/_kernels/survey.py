@@ -13,9 +13,6 @@ from numba import njit, prange, vectorize
 
 from .units import wrap_2pi
 
-#: samples per task of the parallel loop
-_CHUNK = 16384
-
 #: dogleg (rad) below which the ratio factor uses its series, thesis eq. 3.5
 RF_SERIES_LIMIT = 0.02
 
@@ -80,17 +77,7 @@ def arc_eval(s, k, md, t_st, beta, pos_st, azi_st):
     pos = np.empty((n, 3))
     inc = np.empty(n)
     azi = np.empty(n)
-    n_chunks = (n + _CHUNK - 1) // _CHUNK
-    for c in prange(n_chunks):  # samples are independent: one serial pass per chunk
-        _arc_chunk(c * _CHUNK, min(n, (c + 1) * _CHUNK), s, k, md, t_st, beta, pos_st, azi_st, t, dt, pos, inc, azi)
-    return t, dt, pos, inc, azi
-
-
-@njit(cache=True)
-def _arc_chunk(i0, i1, s, k, md, t_st, beta, pos_st, azi_st, t, dt, pos, inc, azi):
-    """:func:`arc_eval` of samples ``i0`` to ``i1`` into its output arrays (serial: numba compiles a thin
-    parallel loop over chunks far faster than the whole pass inside it)."""
-    for i in range(i0, i1):
+    for i in prange(n):  # samples are independent
         j = k[i]
         d = md[j + 1] - md[j]
         lam = (s[i] - md[j]) / d
@@ -122,3 +109,4 @@ def _arc_chunk(i0, i1, s, k, md, t_st, beta, pos_st, azi_st, t, dt, pos, inc, az
         elif s[i] == md[j + 1]:
             for a in range(3):
                 pos[i, a] = pos_st[j + 1, a]
+    return t, dt, pos, inc, azi
