@@ -10,6 +10,17 @@ import math
 import numpy as np
 from numba import njit
 
+try:  # numba's own LAPACK binding, as its np.linalg.solve calls it
+    from numba.core import types as _nb_types
+    from numba.np import linalg as _nb_linalg
+
+    _nb_linalg.ensure_lapack()
+    _xgesv = _nb_linalg._LAPACK().numba_xgesv(_nb_types.float64)
+    _F_INT = _nb_linalg.F_INT_nptype
+    _KIND_D = ord(_nb_linalg.get_blas_kind(_nb_types.float64, "solve"))
+except (ImportError, AttributeError, TypeError):  # another numba's internals: its np.linalg.solve below
+    _xgesv = None
+
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity, local_nev, nav_rates, radii
 from .units import wrap_2pi
@@ -90,10 +101,13 @@ def local_nev_batch(pos, r0, Cen):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tool_angles(q, C):
     """Inclination, azimuth and gravity toolface of one attitude ``q`` (``C`` is scratch), rules of
-    :mod:`mwd.attitude`."""
+    :mod:`mwd.attitude`.
+
+    Not inlined: the update models call it in several places, and numba compiles it once instead of typing
+    and lowering a copy at each."""
     dcm(q, C)
     # NEV components of the body axes: N = row 1 (ENU), E = row 0, V = -row 2
     tN, tE, tV = C[1, 1], C[0, 1], -C[2, 1]
@@ -153,14 +167,16 @@ def slow_couplings(lat, h, ve, vn, F):
     wen = np.empty(3)
     nav_rates(lat, h, ve, vn, wie, wen)
     g = gravity(lat, h)
-    F[:] = 0.0
+    for a in range(F.shape[0]):
+        for b in range(F.shape[1]):
+            F[a, b] = 0.0
     for a in range(3):
         F[a, 3 + a] = 1.0
-    w2 = 2.0 * wie + wen
-    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w2[2], -w2[1], -w2[2], w2[0], w2[1], -w2[0]
+    w20, w21, w22 = 2.0 * wie[0] + wen[0], 2.0 * wie[1] + wen[1], 2.0 * wie[2] + wen[2]
+    F[3, 4], F[3, 5], F[4, 3], F[4, 5], F[5, 3], F[5, 4] = w22, -w21, -w22, w20, w21, -w20
     F[5, 2] = 2.0 * g / math.sqrt(RM * RN)
-    w1 = wie + wen
-    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w1[2], -w1[1], -w1[2], w1[0], w1[1], -w1[0]
+    w10, w11, w12 = wie[0] + wen[0], wie[1] + wen[1], wie[2] + wen[2]
+    F[6, 7], F[6, 8], F[7, 6], F[7, 8], F[8, 6], F[8, 7] = w12, -w11, -w12, w10, w11, -w10
     F[6, 4] = 1.0 / (RM + h)
     F[7, 3] = -1.0 / (RN + h)
     F[8, 3] = -math.tan(lat) / (RN + h)
@@ -186,7 +202,8 @@ def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
         for a in range(4):
             qm[a] /= nq
     else:
-        qm[:] = q_start
+        for a in range(4):
+            qm[a] = q_start[a]
     dcm(qm, C)
     slow_couplings(pos[0], pos[2], v[0], v[1], F)
     for a in range(3):
@@ -201,7 +218,14 @@ def error_transition(q_start, q_end, mid, pos, v, ba, dv, k_prev, k, T, F, C):
         fb[a] = fb[a] / T - ba[a]
     fn = C @ fb
     F[3, 7], F[3, 8], F[4, 6], F[4, 8], F[5, 6], F[5, 7] = fn[2], -fn[1], -fn[2], fn[0], fn[1], -fn[0]
-    return np.eye(15) + F * T + 0.5 * (F @ F) * T * T
+    # np.eye(15) + F * T + 0.5 * (F @ F) * T * T, element by element in that order (loops compile faster
+    # than the array expression; the product stays one BLAS call)
+    FF = F @ F
+    Phi = np.empty((15, 15))
+    for a in range(15):
+        for b in range(15):
+            Phi[a, b] = ((1.0 if a == b else 0.0) + F[a, b] * T) + 0.5 * FF[a, b] * T * T
+    return Phi
 
 
 @njit(cache=True)
@@ -244,3 +268,87 @@ def sigma_mean(q, v, pos, bg, ba, mean_d, Wc):
         for j in range(r.shape[1]):
             rw[i, j] = r[i, j] * Wc[i]
     return xq, xv, xpos, xbg, xba, r, rw
+
+
+# Element-wise helpers of the compiled filter loops: plain loops instead of slice assignments and array
+# expressions, which numba types and lowers far more slowly (and with a shape-error message per assignment);
+# the same values, bit for bit.
+
+@njit(cache=True)
+def set_vec(dst, src):
+    """``dst[:] = src`` for 1-D arrays of one length."""
+    for a in range(dst.shape[0]):
+        dst[a] = src[a]
+
+
+@njit(cache=True)
+def set_mat(dst, src):
+    """``dst[:, :] = src`` for 2-D arrays of one shape."""
+    for a in range(dst.shape[0]):
+        for b in range(dst.shape[1]):
+            dst[a, b] = src[a, b]
+
+
+@njit(cache=True)
+def symmetrize(P):
+    """``P[:, :] = 0.5 * (P + P.T)`` in place (the sum is the same in either order)."""
+    n = P.shape[0]
+    for a in range(n):
+        for b in range(a, n):
+            s = 0.5 * (P[a, b] + P[b, a])
+            P[a, b] = s
+            P[b, a] = s
+
+
+@njit(cache=True)
+def add_into(dst, A, B):
+    """``dst[:, :] = A + B`` for 2-D arrays of one shape."""
+    for a in range(dst.shape[0]):
+        for b in range(dst.shape[1]):
+            dst[a, b] = A[a, b] + B[a, b]
+
+
+if _xgesv is not None:
+    @njit(cache=True)
+    def solve(a, b):
+        """``np.linalg.solve(a, b)`` for ``a`` (n, n) and ``b`` (n, k) float64: LAPACK's ``dgesv`` on
+        Fortran-ordered copies, the call numba's ``np.linalg.solve`` makes (so the same bits), without the
+        shape-error and layout code that makes numba's version slow to compile. Returns (n, k), Fortran order.
+        """
+        n = a.shape[0]
+        nrhs = b.shape[1]
+        if a.shape[1] != n or b.shape[0] != n:
+            raise ValueError("solve: a must be (n, n) and b (n, k)")
+        acpy = np.empty((n, n)).T
+        bcpy = np.empty((nrhs, n)).T
+        for j in range(n):
+            for i in range(n):
+                x = a[i, j]
+                if not np.isfinite(x):
+                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+                acpy[i, j] = x
+        for j in range(nrhs):
+            for i in range(n):
+                x = b[i, j]
+                if not np.isfinite(x):
+                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+                bcpy[i, j] = x
+        if n == 0:
+            return bcpy
+        ipiv = np.empty(n, dtype=_F_INT)
+        r = _xgesv(_KIND_D, n, nrhs, acpy.ctypes, n, ipiv.ctypes, bcpy.ctypes, n)
+        if r != 0:
+            raise np.linalg.LinAlgError("Matrix is singular to machine precision.")
+        _keep_alive(acpy, ipiv)
+        return bcpy
+else:
+    @njit(cache=True)
+    def solve(a, b):
+        """``np.linalg.solve(a, b)`` (numba's)."""
+        return np.linalg.solve(a, b)
+
+
+@njit(cache=True)
+def _keep_alive(a, b):
+    """Uses the arrays after the LAPACK call (so that they are alive during it)."""
+    return a.shape[0] + b.shape[0]
