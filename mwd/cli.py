@@ -241,7 +241,7 @@ def _note_compiling(args):
     """One line on stderr when the compiled kernels are not cached yet (the first run after installation)."""
     from ._kernels import cache_is_cold
 
-    if cache_is_cold():
+    if cache_is_cold(getattr(args, "filter", args.command)):
         sys.stderr.write(f"python -m mwd {args.command}: compiling the numerical kernels once (numba, about a "
                          "minute); later runs load them from the cache\n")
         sys.stderr.flush()

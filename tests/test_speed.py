@@ -68,7 +68,7 @@ def test_simulate_says_once_that_it_compiles(monkeypatch, capsys, tmp_path):
 
     monkeypatch.setattr(scenarios, "run", stop)
     for cold, expected in ((True, 1), (False, 0)):
-        monkeypatch.setattr(_kernels, "cache_is_cold", lambda: cold)
+        monkeypatch.setattr(_kernels, "cache_is_cold", lambda filter_name=None: cold)
         assert cli.main(["simulate", "case1", "--filter", "ekf"]) == cli.EXIT_BAD_INPUT
         err = capsys.readouterr().err
         assert err.count("compiling the numerical kernels once") == expected

@@ -59,20 +59,30 @@ def _drop_stale_caches():
 _drop_stale_caches()
 
 
-def cache_is_cold() -> bool:
+def cache_is_cold(filter_name: str | None = None) -> bool:
     """Whether the kernels a simulation runs have no compiled copy in numba's cache yet.
 
-    True when any of the main kernels (the reference trajectory, the sensor
-    errors, the UKF's propagation and the EKF loop) has no cache index file
-    where numba would look for it (``__pycache__`` beside the source, or
-    ``NUMBA_CACHE_DIR``): the first call then compiles them, which takes
-    a minute or so instead of a second. False when it cannot tell.
+    True when any of the kernels every run calls (the reference trajectory,
+    the sensor errors, the serial propagation that every filter runs) or the
+    loop of the filter ``filter_name`` (``"ekf"``: the compiled EKF loop;
+    ``"ukf"``: its sigma points; ``"ukf-reduced"``: the reduced UKF's loop;
+    ``"mwd-stations"``: none; None: all three; ``"trajectory"``: the reference and the inverse
+    mechanization alone) has no cache index file where
+    numba would look for it (``__pycache__`` beside the source, or
+    ``NUMBA_CACHE_DIR``): the first call then compiles them, which takes a
+    minute or so instead of a second. False when it cannot tell.
     """
     try:
         from .. import _ekf
-        from . import kinematics, sensors, strapdown
+        from . import filters, imu, kinematics, reduced, sensors, strapdown
 
-        kernels = (kinematics.reference_kernel, sensors.triad_compose, strapdown.propagate_batch, _ekf.ekf_run)
+        if filter_name == "trajectory":  # the command that generates the error-free data only
+            kernels = (kinematics.reference_kernel, imu.inverse_mechanization)
+        else:
+            loops = {"ekf": (_ekf.ekf_run,), "ukf": (filters.sigma_points,), "ukf-reduced": (reduced.reduced_run,),
+                     "mwd-stations": ()}
+            kernels = (kinematics.reference_kernel, sensors.triad_compose, strapdown.propagate_batch_serial,
+                       *(sum(loops.values(), ()) if filter_name is None else loops.get(filter_name, ())))
         return not all(Path(k._cache._cache_file._index_path).is_file() for k in kernels)
     except (AttributeError, OSError):  # another numba's internals: say nothing rather than something wrong
         return False
