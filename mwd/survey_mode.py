@@ -545,8 +545,9 @@ def attitude_cross_covariance(mom, idx, smoothed_cov=None):
             while first > 0 and srt[first - 1] == k:
                 first -= 1
                 X[first] = smoothed_cov[k]
-            for a in np.nonzero(srt == k)[0]:
-                C[a, first:] = X[first:, A, A]
+            for a in np.nonzero(srt == k)[0]:  # X[b] = Cov(e_a, e_b): C[b, a] = Cov(e_b, e_a) its transpose
+                C[first:, a] = np.swapaxes(X[first:, A, A], 1, 2)
+    # both branches filled C[a, b] = Cov(e_a, e_b) for a >= b (sorted order): the upper triangle is its transpose
     C = np.where(np.arange(s)[:, None, None, None] >= np.arange(s)[None, :, None, None], C,
                  np.swapaxes(C, 0, 1).swapaxes(2, 3))
     inv = np.empty(s, int)

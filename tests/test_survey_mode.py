@@ -122,6 +122,109 @@ def test_attitude_cross_covariance_of_the_cross_form_is_the_transitions(run):
         survey_mode.attitude_cross_covariance(replace(m, link_kind="none"), idx)
 
 
+def _linear_gaussian(seed, n=15, epochs=10, m=5, measured=(0, 2, 3, 5, 8)):
+    """A linear-Gaussian model x_k = Phi_k x_k-1 + w_k, y_k = H_k x_k + v_k (measured epochs only), its Kalman
+    filter and RTS smoother, and the filter errors as a linear map of all the noises."""
+    rng = np.random.default_rng(seed)
+
+    def spd(k, floor):
+        a = rng.standard_normal((k, k))
+        return a @ a.T / k + floor * np.eye(k)
+
+    P0 = spd(n, 0.5)
+    Phi = [None] + [np.eye(n) + 0.3 * rng.standard_normal((n, n)) / math.sqrt(n) for _ in range(epochs - 1)]
+    Q = [None] + [spd(n, 0.05) for _ in range(epochs - 1)]
+    H = {k: rng.standard_normal((m, n)) for k in measured}
+    R = {k: spd(m, 0.2) for k in measured}
+    # the noises z = [x0 - m0, w_1 ... w_N-1, v_k of the measured epochs] and their covariance
+    blocks = [P0] + Q[1:] + [R[k] for k in measured]
+    dims = [b.shape[0] for b in blocks]
+    off = np.concatenate([[0], np.cumsum(dims)])
+    Sz = np.zeros((off[-1], off[-1]))
+    for b, o in zip(blocks, off):
+        Sz[o:o + b.shape[0], o:o + b.shape[0]] = b
+    P_pred = np.empty((epochs, n, n))
+    P_filt = np.empty((epochs, n, n))
+    L = np.zeros((epochs, n, off[-1]))  # filter error e_k|k = L_k z
+    Lp = np.zeros((n, off[-1]))
+    Lp[:, :n] = np.eye(n)
+    P = P0
+    for k in range(epochs):
+        if k:
+            P = Phi[k] @ P_filt[k - 1] @ Phi[k].T + Q[k]
+            Lp = Phi[k] @ L[k - 1]
+            Lp[:, off[k]:off[k] + n] += np.eye(n)
+        P_pred[k] = P
+        if k in H:
+            K = P @ H[k].T @ np.linalg.inv(H[k] @ P @ H[k].T + R[k])
+            IKH = np.eye(n) - K @ H[k]
+            P = IKH @ P @ IKH.T + K @ R[k] @ K.T  # Joseph form
+            o = off[epochs + list(measured).index(k)]
+            L[k] = IKH @ Lp
+            L[k][:, o:o + m] -= K
+        else:
+            L[k] = Lp
+        P_filt[k] = P
+    # RTS smoother (Rauch, Tung & Striebel 1965)
+    Ps = P_filt.copy()
+    for k in range(epochs - 2, -1, -1):
+        G = P_filt[k] @ Phi[k + 1].T @ np.linalg.inv(P_pred[k + 1])
+        Ps[k] = P_filt[k] + G @ (Ps[k + 1] - P_pred[k + 1]) @ G.T
+    # batch information form: the block-tridiagonal information matrix of the whole trajectory
+    J = np.zeros((epochs * n, epochs * n))
+    blk = lambda i, j: (slice(i * n, (i + 1) * n), slice(j * n, (j + 1) * n))  # noqa: E731
+    J[blk(0, 0)] += np.linalg.inv(P0)
+    for k in range(1, epochs):
+        Qi = np.linalg.inv(Q[k])
+        J[blk(k, k)] += Qi
+        J[blk(k - 1, k - 1)] += Phi[k].T @ Qi @ Phi[k]
+        J[blk(k - 1, k)] -= Phi[k].T @ Qi
+        J[blk(k, k - 1)] -= Qi @ Phi[k]
+    for k in measured:
+        J[blk(k, k)] += H[k].T @ np.linalg.inv(R[k]) @ H[k]
+    joint = np.linalg.inv(J).reshape(epochs, n, epochs, n).transpose(0, 2, 1, 3)  # joint[i, j] = Cov(x_i, x_j)
+    forward = np.einsum("iaz,zy,jby->ijab", L, Sz, L)  # Cov(e_i|i, e_j|j)
+    return Phi, P_pred, P_filt, Ps, joint, forward
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_attitude_cross_covariance_against_the_batch_and_the_noise_map(seed):
+    """Covariances between the attitude errors (states 6:9) of different station epochs, forward and smoothed.
+
+    Smoothed: the reference is the joint posterior covariance of all the epochs' states of a linear-Gaussian
+    model from the batch information form (the block-tridiagonal information matrix of the trajectory inverted
+    whole), whose diagonal blocks the Rauch, Tung & Striebel (1965) smoother reproduces and whose off-diagonal
+    blocks are what the smoothed gains' products must give. Forward: the Kalman filter's errors written as a
+    linear map of all the noises (initial error, process and measurement noises), their covariance computed
+    directly. Both link kinds of :class:`mwd.smoother.ForwardMoments` (transition and cross)."""
+    from mwd.smoother import ForwardMoments
+
+    Phi, P_pred, P_filt, Ps, joint, forward = _linear_gaussian(seed)
+    epochs = P_pred.shape[0]
+    # the test's own filter and smoother are right: their covariances are the references' diagonal blocks
+    for k in range(epochs):
+        np.testing.assert_allclose(forward[k, k], P_filt[k], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(joint[k, k], Ps[k], rtol=1e-8, atol=1e-11)
+    idx = np.array([7, 1, 4, 9, 2, 4])  # unsorted, one epoch twice, the last epoch among them
+    A = slice(6, 9)
+    ref_s = joint[np.ix_(idx, idx)][..., A, A]
+    ref_f = forward[np.ix_(idx, idx)][..., A, A]
+    # the blocks between two epochs are far from zero and not symmetric: a missing or transposed one shows
+    for ref in (ref_s, ref_f):
+        assert np.abs(ref[0, 1]).max() > 0.05 * np.abs(ref[0, 0]).max()
+        assert np.abs(ref[0, 1] - ref[0, 1].T).max() > 0.01 * np.abs(ref[0, 1]).max()
+    for kind in ("transition", "cross"):
+        mom = ForwardMoments.empty(epochs, kind, P_filt)
+        mom.P_pred[:] = P_pred
+        mom.link[0] = np.nan
+        for k in range(1, epochs):
+            mom.link[k] = Phi[k] if kind == "transition" else P_filt[k - 1] @ Phi[k].T
+        got_f = survey_mode.attitude_cross_covariance(mom, idx)
+        got_s = survey_mode.attitude_cross_covariance(mom, idx, Ps)
+        np.testing.assert_allclose(got_f, ref_f, rtol=1e-7, atol=1e-10 * np.abs(ref_f).max())
+        np.testing.assert_allclose(got_s, ref_s, rtol=1e-7, atol=1e-10 * np.abs(ref_s).max())
+
+
 def test_depth_terms_have_the_iscwsa_magnitudes():
     # ISCWSA MWD Rev5.11 as welleng 0.30 prints it (welleng/errors/tool_codes/ISCWSA MWD Rev5.11.yaml):
     # DRFR 0.35 m (random), DSFS 0.00056 (systematic), DSTG 2.5e-7 1/m (global)
