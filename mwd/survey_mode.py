@@ -887,7 +887,7 @@ RESULT_JOBS = {"case1_survey": ("case1_survey", "ekf", 100, None, True),
                                                              tuple(x for x in SHARED_GROUPS if x != g), False)
                   for g in SHARED_GROUPS},
                "case1_survey_sensors": ("case1_survey", "ekf", 100, (), False),
-               "j_well_survey_isothermal": ("j_well_survey", "mwd-stations", 20, None, True)}
+               "j_well_survey_isothermal": ("j_well_survey", "mwd-stations", 100, None, True)}
 #: the configurations of :data:`RESULT_JOBS` run with the sensors at their calibration temperature all along
 #: (:func:`isothermal`)
 ISOTHERMAL_JOBS = ("j_well_survey_isothermal",)
