@@ -308,6 +308,17 @@ def add_into(dst, A, B):
             dst[a, b] = A[a, b] + B[a, b]
 
 
+@njit(cache=True)
+def _copy_finite(src, dst):
+    """``dst[:, :] = src`` column by column, refusing a NaN or an infinity as numba's ``np.linalg.solve`` does."""
+    for j in range(src.shape[1]):
+        for i in range(src.shape[0]):
+            x = src[i, j]
+            if not np.isfinite(x):
+                raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
+            dst[i, j] = x
+
+
 if _xgesv is not None:
     @njit(cache=True)
     def solve(a, b):
@@ -321,18 +332,8 @@ if _xgesv is not None:
             raise ValueError("solve: a must be (n, n) and b (n, k)")
         acpy = np.empty((n, n)).T
         bcpy = np.empty((nrhs, n)).T
-        for j in range(n):
-            for i in range(n):
-                x = a[i, j]
-                if not np.isfinite(x):
-                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
-                acpy[i, j] = x
-        for j in range(nrhs):
-            for i in range(n):
-                x = b[i, j]
-                if not np.isfinite(x):
-                    raise np.linalg.LinAlgError("Array must not contain infs or NaNs.")
-                bcpy[i, j] = x
+        _copy_finite(a, acpy)
+        _copy_finite(b, bcpy)
         if n == 0:
             return bcpy
         ipiv = np.empty(n, dtype=_F_INT)
