@@ -348,7 +348,8 @@ def verdict_by_mode(c: Cached, t_s, drilling, groups=("position", "velocity", "a
 RUN_STORE_ENV = "MWD_RUN_STORE"
 
 
-def shared_summary(scn, filter_name: str, seed: int, filter_options: dict | None = None, store=None):
+def shared_summary(scn, filter_name: str, seed: int, filter_options: dict | None = None, store=None,
+                   result=None):
     """The :class:`mwd.diagnostics.RunSummary` of a run, computed once per book build.
 
     Several chapters show the same single run (for example the UKF on
@@ -375,11 +376,24 @@ def shared_summary(scn, filter_name: str, seed: int, filter_options: dict | None
         Passed to :func:`mwd.scenarios.run`.
     store : str or pathlib.Path, optional
         The store folder (default: the environment variable, else none).
+    result : mwd.scenarios.Result, optional
+        This very run, already made by the caller (who needed more of it
+        than the summary keeps): its summary is stored, or the stored one,
+        the same bit for bit, returned, and nothing is run. Its scenario,
+        filter and seed must be the ones given (``ValueError`` otherwise);
+        that it was run with ``filter_options`` is the caller's word.
     """
     scenarios.check_filter(filter_name)
     store = store if store is not None else os.environ.get(RUN_STORE_ENV) or None
+    if result is not None:
+        made = (montecarlo.scenario_hash(result.scenario), result.filter_name, result.seed)
+        if made != (montecarlo.scenario_hash(scn), filter_name, seed):
+            raise ValueError(f"result: a run of scenario {result.scenario.name!r} with {result.filter_name!r}, "
+                             f"seed {result.seed}, not of {scn.name!r} with {filter_name!r}, seed {seed}")
 
     def make():
+        if result is not None:
+            return diagnostics.summarize(result)
         return diagnostics.summarize(scenarios.run(scn, filter_name, seed=seed, filter_options=filter_options))
 
     if store is None:

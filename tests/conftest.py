@@ -1,5 +1,8 @@
 """Shared fixtures: the reconstructed Table 5-4 S-well and its Case 1 reference (0.1 m/s)."""
 
+import json
+from pathlib import Path
+
 import mwd
 
 import numpy as np
@@ -46,6 +49,63 @@ def pytest_sessionstart(session):
     import warm_kernels
 
     warm_kernels.warm_if_cold()
+
+
+#: the seconds each test file took in a recorded run (setup, call and teardown of its tests), rewritten by
+#: ``pytest --record-seconds``: the files run longest first (:func:`pytest_collection_modifyitems`)
+SECONDS = Path(__file__).with_name("file_seconds.json")
+
+
+def pytest_addoption(parser):
+    parser.addoption("--record-seconds", action="store_true",
+                     help=f"write each test file's seconds to {SECONDS.name} (the order of later runs)")
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(session, config, items):
+    """The test files longest first, each file's tests together and in their own order.
+
+    With ``--dist loadfile`` (``make test``) pytest-xdist hands each worker a
+    whole file at a time in this order, so the long files start first and the
+    short ones fill in at the end, and a file's module fixtures are made
+    once, by one worker. A file not in :data:`SECONDS` starts first.
+    """
+    try:
+        seconds = json.loads(SECONDS.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        seconds = {}
+    first = {}
+    for i, item in enumerate(items):
+        first.setdefault(item.path, i)
+    root = Path(__file__).parent
+
+    def key(item):
+        rel = item.path.relative_to(root).as_posix() if item.path.is_relative_to(root) else str(item.path)
+        return -seconds.get(rel, float("inf")), first[item.path]
+
+    items.sort(key=key)  # stable: a file's tests keep their order
+
+
+#: with ``--record-seconds``, in the main process: each test file's seconds so far
+_SPENT = {}
+
+
+def pytest_configure(config):
+    if config.getoption("record_seconds") and not hasattr(config, "workerinput"):
+        _SPENT["on"] = True
+
+
+def pytest_runtest_logreport(report):
+    """With ``--record-seconds``, add each phase's duration to its file's (the reports of xdist's workers too)."""
+    if _SPENT:
+        rel = report.nodeid.split("::", 1)[0].removeprefix("tests/")
+        _SPENT[rel] = _SPENT.get(rel, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session):
+    if _SPENT and not hasattr(session.config, "workerinput"):
+        rounded = {k: round(v, 1) for k, v in sorted(_SPENT.items()) if k != "on"}
+        SECONDS.write_text(json.dumps(rounded, indent=1) + "\n", encoding="utf-8")
 
 
 @pytest.fixture(scope="session")

@@ -174,3 +174,12 @@ def test_a_shared_run_is_made_once_per_store_and_equals_a_fresh_run(short_scenar
     pd.testing.assert_series_equal(plain.rms, first.rms)
     with pytest.raises(ValueError, match="filter: 'kf'"):
         results.shared_summary(short_scenario, "kf", 3, store=tmp_path)
+    # a run its caller made (needing more of it than the summary) is stored as it is, nothing run again
+    own = real(short_scenario, "ekf", seed=5)
+    results.shared_summary(short_scenario, "ekf", 5, store=tmp_path, result=own)
+    read = results.shared_summary(short_scenario, "ekf", 5, store=tmp_path)
+    assert len(made) == 4
+    pd.testing.assert_series_equal(read.rms, own.rms)
+    np.testing.assert_array_equal(read.estimates.sigma, own.estimates.sigma)
+    with pytest.raises(ValueError, match=r"result: a run of .*'ekf', seed 5, not of .*'ekf', seed 6"):
+        results.shared_summary(short_scenario, "ekf", 6, store=tmp_path, result=own)
