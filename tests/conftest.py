@@ -152,6 +152,27 @@ def short_scenario(tmp_path_factory):
     return warm_kernels.scenario(tmp_path_factory.mktemp("short"))
 
 
+@pytest.fixture(scope="session")
+def short_run(short_scenario):
+    """``short_run(filter_name)``: :func:`mwd.scenarios.run` of :func:`short_scenario` with its own seed.
+
+    Made once per test process for each filter and shared by the tests that
+    only read it (many take the plain EKF run as their baseline); a test
+    that checks a run against a second one of the same inputs makes that
+    second one itself. The result must not be changed.
+    """
+    from mwd import scenarios
+
+    made = {}
+
+    def run(filter_name):
+        if filter_name not in made:
+            made[filter_name] = scenarios.run(short_scenario, filter_name)
+        return made[filter_name]
+
+    return run
+
+
 # the compile note a cold numba cache prints once; it is not an error
 COMPILE_NOTE = "compiling the numerical kernels once"
 

@@ -124,7 +124,7 @@ def test_unscented_update_returns_the_kalman_innovation():
     assert np.array_equal(dx, dx0) and np.array_equal(P1, P0)
 
 
-def test_filter_loops_report_the_nis_of_each_kind_and_keep_the_results(short_scenario):
+def test_filter_loops_report_the_nis_of_each_kind_and_keep_the_results(short_scenario, short_run):
     # the compiled EKF's per-kind NIS is the Python EKF's; asking for it (and for the covariance)
     # changes nothing in the estimates
     from mwd import scenarios
@@ -132,7 +132,7 @@ def test_filter_loops_report_the_nis_of_each_kind_and_keep_the_results(short_sce
 
     a = scenarios.run(short_scenario, "ekf", full_cov=True)
     b = scenarios.run(short_scenario, "ekf", filter_options={"compiled": False})
-    plain = scenarios.run(short_scenario, "ekf")
+    plain = short_run("ekf")
     assert np.array_equal(a.estimates.sigma, plain.estimates.sigma) and np.array_equal(a.estimates.q, plain.estimates.q)
     assert b.estimates.cov is None and plain.estimates.cov is None
     np.testing.assert_allclose(np.sqrt(np.diagonal(a.estimates.cov, axis1=1, axis2=2)), a.estimates.sigma, rtol=1e-15)

@@ -78,12 +78,13 @@ def test_state_names():
 
 
 @pytest.mark.parametrize("name", ["ukf", "ekf"])
-def test_short_run_is_accurate_and_reproducible(short_scenario, name):
+def test_short_run_is_accurate_and_reproducible(short_scenario, short_run, name):
     from mwd import scenarios
 
-    a = scenarios.run(short_scenario, name)
-    b = scenarios.run(short_scenario, name)
+    a = short_run(name)
+    b = scenarios.run(short_scenario, name)  # a second run of its own
     np.testing.assert_array_equal(a.estimates.pos, b.estimates.pos)  # a seed fixes the run bit for bit
+    np.testing.assert_array_equal(a.estimates.sigma, b.estimates.sigma)
     c = scenarios.run(short_scenario, name, seed=2)
     assert not np.array_equal(a.estimates.pos, c.estimates.pos)
     r = a.rms
@@ -96,13 +97,13 @@ def test_short_run_is_accurate_and_reproducible(short_scenario, name):
     assert np.quantile(ratio, 0.95) < 4
 
 
-def test_ekf_and_ukf_agree_on_the_short_run(short_scenario):
+def test_ekf_and_ukf_agree_on_the_short_run(short_scenario, short_run):
     # two independent covariance propagations (sigma points through the mechanization, and the
     # linearised error dynamics) on the same draws: the thesis found them close (Tables 5-7, 5-8)
     from mwd import scenarios
 
-    u = scenarios.run(short_scenario, "ukf").rms
-    e = scenarios.run(short_scenario, "ekf").rms
+    u = short_run("ukf").rms
+    e = short_run("ekf").rms
     np.testing.assert_allclose(e.to_numpy(), u.to_numpy(), rtol=0.05)
     with pytest.raises(ValueError, match="coupling: 'end'"):
         scenarios.run(short_scenario, "ekf", filter_options={"coupling": "end"})

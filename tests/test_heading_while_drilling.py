@@ -130,7 +130,7 @@ def test_the_compensation_removes_a_known_g_sensitivity_exactly(short_scenario):
     assert heading.g_residual_q_att(3e-4, 4e-4, 1.0) == pytest.approx(5e-4)
 
 
-def test_headings_while_drilling_are_heading_updates_while_drilling(short_scenario):
+def test_headings_while_drilling_are_heading_updates_while_drilling(short_scenario, short_run):
     from dataclasses import replace
 
     from mwd import updates
@@ -150,7 +150,7 @@ def test_headings_while_drilling_are_heading_updates_while_drilling(short_scenar
     _, azt, _ = attitude.inc_azi_tf_from_C_bn(res.ref.C_bn(meas.k[ok]))
     assert np.sqrt(np.mean(wrap_pi(meas.hwd_heading[ok] - azt) ** 2)) < 0.3 * DEG
     # off (the default) nothing changes
-    base = updates.tabulate(scenarios.run(short_scenario, "ekf").measurements, np.arange(meas.t.size),
+    base = updates.tabulate(short_run("ekf").measurements, np.arange(meas.t.size),
                             short_scenario.aiding)
     assert not np.any(base.avail[:, updates.HEADING] & (meas.mode == DRILLING))
 

@@ -168,8 +168,8 @@ def test_ukf_carries_the_interference_states_as_the_ekf(itf_scenario):
     np.testing.assert_allclose(u.estimates.aug[-1], e.estimates.aug[-1], atol=0.5 * e.estimates.aug_sigma[-1, 0])
 
 
-def test_with_the_states_off_nothing_is_carried(short_scenario):
-    r = scenarios.run(short_scenario, "ekf")
+def test_with_the_states_off_nothing_is_carried(short_run):
+    r = short_run("ekf")
     assert r.estimates.aug is None and r.estimates.aug_names == () and r.estimates.md is None
     with pytest.raises(ValueError, match="augmented state: 'interference_y' is not among this run's"):
         r.estimates.augmented("interference_y")

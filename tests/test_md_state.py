@@ -126,8 +126,8 @@ def test_compiled_ekf_is_the_python_ekf_with_the_md_state(md_scenario):
     assert a.estimates.md_sigma[0] <= 0.2 + 1e-12
 
 
-def test_md_state_off_leaves_the_run_as_it_was(short_scenario, md_scenario):
-    a = scenarios.run(short_scenario, "ekf")
+def test_md_state_off_leaves_the_run_as_it_was(short_run, md_scenario):
+    a = short_run("ekf")
     assert a.estimates.md is None and a.estimates.md_sigma is None
     u = scenarios.run(md_scenario, "ukf")
     e = scenarios.run(md_scenario, "ekf")

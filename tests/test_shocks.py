@@ -90,10 +90,10 @@ def test_detection_settings_are_checked():
                                       "shock_detection": {"probability": 7}}, source="s.yaml")
 
 
-def test_detection_on_a_quiet_run_changes_nothing(short_scenario):
+def test_detection_on_a_quiet_run_changes_nothing(short_scenario, short_run):
     # no saturation: no interval, no coasting, no inflation - the same run, bit for bit
     on = replace(short_scenario, shock_detection=shocks.ShockDetection(enabled=True))
-    a = scenarios.run(short_scenario, "ekf")
+    a = short_run("ekf")
     b = scenarios.run(on, "ekf")
     np.testing.assert_array_equal(a.estimates.pos, b.estimates.pos)
     np.testing.assert_array_equal(a.estimates.sigma, b.estimates.sigma)
@@ -122,7 +122,7 @@ def test_the_compiled_ekf_gates_as_the_python_ekf(short_scenario):
     assert a.estimates.rejected[i, KIND_NAMES.index(kind)] and nis > 0
 
 
-def test_a_shock_while_drilling_is_found_and_its_damage_removed(short_scenario):
+def test_a_shock_while_drilling_is_found_and_its_damage_removed(short_scenario, short_run):
     ref = scenarios.error_free(short_scenario).ref
     drilling = np.flatnonzero(ref.mode == 1)
     t0 = float(ref.t[drilling[len(drilling) // 2]])
@@ -134,7 +134,7 @@ def test_a_shock_while_drilling_is_found_and_its_damage_removed(short_scenario):
     iv = on.shock_log.intervals_s
     assert len(iv) == 3
     np.testing.assert_allclose(iv[:, 0], t0 + 6.0 * np.arange(3), atol=0.011)
-    quiet = scenarios.run(short_scenario, "ekf").rms
+    quiet = short_run("ekf").rms
     pos = ["lat_m", "lon_m", "height_m"]
     assert (off.rms[pos] - quiet[pos]).max() > 2 * (on.rms[pos] - quiet[pos]).max()
 

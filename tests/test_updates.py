@@ -124,11 +124,9 @@ def test_compiled_local_coordinates_are_earths(site):
                                earth.local_from_geodetic(pos[:, 0], pos[:, 1], pos[:, 2], site), rtol=0, atol=1e-9)
 
 
-def test_one_epoch_is_its_row_of_the_table(short_scenario):
+def test_one_epoch_is_its_row_of_the_table(short_run):
     # the filters tabulate all epochs at once; epoch_updates tabulates one: the same updates
-    from mwd import scenarios
-
-    res = scenarios.run(short_scenario, "ekf")
+    res = short_run("ekf")
     m = res.measurements
     x = filters.NavStates(res.estimates.q[:1], res.estimates.v[:1], res.estimates.pos[:1], np.zeros((1, 3)),
                           np.zeros((1, 3)))
@@ -148,12 +146,10 @@ def test_one_epoch_is_its_row_of_the_table(short_scenario):
     assert seen == set(updates.KIND_NAMES)
 
 
-def test_the_stacked_epoch_is_the_stack_of_its_updates(short_scenario):
+def test_the_stacked_epoch_is_the_stack_of_its_updates(short_run):
     # the UKF's loop stacks an epoch straight from the table (stacked_at) and evaluates the stack compiled
     # (compiled_images): bit for bit the Update objects of updates_at, stacked, and their NumPy models
-    from mwd import scenarios
-
-    res = scenarios.run(short_scenario, "ekf")
+    res = short_run("ekf")
     m, est, origin = res.measurements, res.estimates, res.ref.origin
     epochs = np.arange(m.t.size)
     table = updates.tabulate(m, epochs, m.config)
