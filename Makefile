@@ -44,9 +44,11 @@ book: warm
 	$(EXEC)
 	$(JB)
 
-# unit tests on $(JOBS) workers; tests/test_install.py's wheel test (marked slow) is among them
+# unit tests on $(JOBS) workers, a whole test file at a time (--dist loadfile: each file's module fixtures made
+# once), the longest files first (tests/file_seconds.json; `pytest --record-seconds` rewrites it), so that no
+# worker is left with a long file at the end; tests/test_install.py's wheel test (marked slow) is among them
 unit: warm
-	$(BIN)/python -m pytest -n $(JOBS) --durations=5 tests
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadfile --durations=5 tests
 
 # the book build's executed notebooks: every cell ran, in order, without errors, within its memory
 NBCHECK := MWD_EXECUTED_NOTEBOOKS=_build/executed $(BIN)/python -m pytest -p no:cacheprovider tests/test_notebooks.py
