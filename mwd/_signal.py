@@ -149,17 +149,8 @@ def sosfilt(sos, x, axis=-1, zi=None):
     ----------
     sos : array_like (sections, 6)
         Second-order sections ``b0, b1, b2, a0, a1, a2``.
-    x : ndarray (n,) or (n, m)
-        The signal(s).
-    axis : int
-        The axis along which to filter.
-    zi : array_like, optional
-        Initial conditions (then SciPy computes).
-
-    Returns
-    -------
-    ndarray
-        The filtered signal, shaped as ``x``.
+    x, axis, zi
+        As :func:`lfilter`; the result is shaped as ``x``.
     """
     s = np.asarray(sos)
     cols = _columns(x, axis) if zi is None else None
