@@ -27,7 +27,11 @@ The machine's load average is printed beside the figures: other work slows
 every wall time, the CPU times far less; compare figures of one run of the
 script. The command runs the ``mwd`` this script imports (``PYTHONPATH``).
 
-Run: ``PYTHONPATH=. .venv/bin/python benchmarks/bench_cli.py [--filter ekf,ukf] [--pairs N] [--cold]``
+With ``--record`` the figures and their goals are also written to
+``benchmarks/records/bench_cli.json`` (chapter 5 part 3 shows them; see
+``benchmarks/record.py``).
+
+Run: ``PYTHONPATH=. .venv/bin/python benchmarks/bench_cli.py [--filter ekf,ukf] [--pairs N] [--cold] [--record]``
 """
 
 import os
@@ -38,6 +42,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+#: the goals: the command at most this many seconds more than the in-process run; a cold first run under this
+GOAL_OVER_S = 1.5
+GOAL_COLD_S = 20.0
+_LABEL = {"ekf": "EKF", "ukf": "full UKF", "ukf-reduced": "reduced UKF"}
 
 
 def load():
@@ -160,7 +169,7 @@ def side_by_side(name, pairs, py, cwd, env):
     print(f"  python -m mwd simulate case1 --filter {name} --out DIR, best   {best_cmd[0]:6.2f} s wall, "
           f"CPU {best_cmd[1].cpu:6.2f} s")
     print(f"  the command less the run: best - best   {best_cmd[0] - best_run[0]:6.2f} s wall, "
-          f"CPU {best_cmd[1].cpu - best_run[1]:6.2f} s   (goal <= 1.5 s)")
+          f"CPU {best_cmd[1].cpu - best_run[1]:6.2f} s   (goal <= {GOAL_OVER_S:g} s)")
     print(f"                            pair by pair  {statistics.median(diffs):6.2f} s wall (median; "
           f"{', '.join(f'{d:.2f}' for d in diffs)}), CPU {statistics.median(cpu_diffs):.2f} s")
     print("  its parts, in this process:")
@@ -169,6 +178,8 @@ def side_by_side(name, pairs, py, cwd, env):
     print(f"  the command's timeline (one more run, {load()}):")
     lines = ["  " + line[4:] for line in timeline.stdout.splitlines() if line.startswith("  | ")]  # not the command's
     print("\n".join(lines) if timeline.returncode == 0 else f"    failed: {timeline.stderr[-500:]}")
+    return {"run_s": best_run[0], "run_cpu_s": best_run[1], "command_s": best_cmd[0], "command_cpu_s": best_cmd[1].cpu,
+            "over_s": best_cmd[0] - best_run[0], "over_cpu_s": best_cmd[1].cpu - best_run[1]}
 
 
 def main():
@@ -183,19 +194,43 @@ def main():
         os.pathsep) if p]))
     print(f"mwd from {os.path.dirname(mwd.__file__)}; {os.cpu_count()} CPUs; {load()}")
     code = "from mwd import cli; getattr(cli, '_import_numerics', lambda: None)()"
-    imp, p = min((wall([py, "-c", code], env=env, cwd=root) for _ in range(3)), key=lambda r: r[0])
-    print(f"simulate's imports in a fresh interpreter    {imp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
+    imp, p_imp = min((wall([py, "-c", code], env=env, cwd=root) for _ in range(3)), key=lambda r: r[0])
+    print(f"simulate's imports in a fresh interpreter    {imp:6.2f} s, CPU {p_imp.cpu:6.2f} s   ({load()})")
     hlp, p = min((wall([py, "-m", "mwd", "--help"], env=env, cwd=root) for _ in range(3)), key=lambda r: r[0])
     print(f"python -m mwd --help                          {hlp:6.2f} s, CPU {p.cpu:6.2f} s   ({load()})")
+    rec = None
+    if "--record" in args:
+        from record import Record
+
+        rec = Record("bench_cli.py")
+        rec.add("import_s", "what simulate imports, a fresh interpreter", imp, "s")
+        rec.add("import_cpu_s", "what simulate imports, a fresh interpreter (CPU)", p_imp.cpu, "s")
     for name in names:
-        side_by_side(name, pairs or (3 if name == "ekf" else 2), py, root, env)
+        f = side_by_side(name, pairs or (3 if name == "ekf" else 2), py, root, env)
+        if rec is not None:
+            label = _LABEL.get(name, name)
+            rec.add(f"over_{name}_s", f"command over in-process run, {label}", f["over_s"], "s",
+                    GOAL_OVER_S)
+            rec.add(f"over_{name}_cpu_s", f"command over in-process run, {label} (CPU)",
+                    f["over_cpu_s"], "s")
+            for k, what in (("run_s", "in-process run"), ("run_cpu_s", "in-process run (CPU)"),
+                            ("command_s", "the command"), ("command_cpu_s", "the command (CPU)")):
+                rec.add(f"{k[:-2]}_{name}_s", f"Case 1, {label}: {what}", f[k], "s")
     if "--cold" in args:
         with tempfile.TemporaryDirectory() as tmp:
             cmd = [py, "-m", "mwd", "simulate", "case1", "--filter", names[0], "--out", str(Path(tmp) / "out")]
             t_cold, p = wall(cmd, env=dict(env, NUMBA_CACHE_DIR=str(Path(tmp) / "empty-numba-cache")), cwd=root)
             note = "compiling the numerical kernels once" in p.stderr
             print(f"\ncold (empty NUMBA_CACHE_DIR), {names[0]}          {t_cold:6.2f} s, CPU {p.cpu:6.2f} s   "
-                  f"(goal < 20 s; {load()}); note on stderr: {'yes' if note else 'NO'}")
+                  f"(goal < {GOAL_COLD_S:g} s; {load()}); note on stderr: {'yes' if note else 'NO'}")
+        if rec is not None:
+            rec.add(f"cold_{names[0]}_s", f"cold first run of the command, {_LABEL.get(names[0], names[0])}", t_cold, "s",
+                    GOAL_COLD_S)
+            rec.add(f"cold_{names[0]}_cpu_s", f"cold first run of the command, {_LABEL.get(names[0], names[0])} (CPU)",
+                    p.cpu, "s")
+            rec.meta["cold_note_on_stderr"] = note
+    if rec is not None:
+        rec.write()
 
 
 if __name__ == "__main__":

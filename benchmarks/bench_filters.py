@@ -31,8 +31,10 @@ prints the load average and numba's thread count first and repeats the
 200 s comparison with ``numba.set_num_threads(1)``; ``--one-thread`` also
 repeats the Case 1 runs (once each) that way.
 
-Run: ``.venv/bin/python benchmarks/bench_filters.py [--one-thread] [--stretch-only]``
-(``--stretch-only``: one EKF run of Case 1 for the data, then the comparison over the stretch only).
+Run: ``.venv/bin/python benchmarks/bench_filters.py [--one-thread] [--stretch-only] [--record]``
+(``--stretch-only``: one EKF run of Case 1 for the data, then the comparison over the stretch only;
+``--record``: also write the figures and their goals to ``benchmarks/records/bench_filters.json``, which
+chapter 5 part 3 shows, see ``benchmarks/record.py``).
 """
 
 import dataclasses
@@ -49,6 +51,13 @@ from mwd import earth, filters, scenarios, strapdown, updates
 from mwd._kernels.strapdown import mech_step
 from mwd.kinematics import DRILLING
 
+#: the goals (end to end in s; filter time reduced / full UKF; speed ratios to naive filterpy, one thread;
+#: peak RSS growth in bytes per IMU sample)
+GOAL_S = {"ukf": 6.0, "ukf-reduced": 2.5, "ekf": 1.2}
+GOAL_SHARE = 0.2
+GOAL_RATIO = {"ukf": 80, "ukf-reduced": 300}
+GOAL_BYTES = 250
+LABEL = {"ukf": "full UKF", "ukf-reduced": "reduced UKF", "ekf": "EKF"}
 WINDOW_S = 200.0      # the comparison stretch
 NAIVE_SECONDS = 5.0   # how much of it the naive filterpy UKF is actually run over
 PROBE_CALLS = 20      # calls per fx variant and repeat when measuring the per-call cost
@@ -96,13 +105,13 @@ def case1_one_thread(scn):
     numba.set_num_threads(1)
     try:
         print(f"Case 1 with numba.set_num_threads(1) instead of {nt} (one run each, diagnostic):")
-        for name, target in (("ukf", 6), ("ukf-reduced", 2.5), ("ekf", 1.2)):
+        for name, target in GOAL_S.items():
             print_timings(name.upper(), *timed(lambda: scenarios.run(scn, name)), target)
     finally:
         numba.set_num_threads(nt)
 
 
-def case1(scn):
+def case1(scn, rec=None):
     base_rss = rss_mib()
     res, t_warm = timed(lambda: scenarios.run(scn, "ukf"))
     peak = rss_mib()
@@ -119,11 +128,17 @@ def case1(scn):
             del r
         best[name] = min(runs, key=lambda r: r[1])
     print("Case 1 end to end, best of 2 (s):")
-    print_timings("UKF", *best["ukf"], 6)
-    print_timings("UKF-red", *best["ukf-reduced"], 2.5)
-    print_timings("EKF", *best["ekf"], 1.2)
+    for name, label in (("ukf", "UKF"), ("ukf-reduced", "UKF-red"), ("ekf", "EKF")):
+        print_timings(label, *best[name], GOAL_S[name])
     share = best["ukf-reduced"][0].timings["filter"] / best["ukf"][0].timings["filter"]
-    print(f"  filter time reduced / full UKF: {share:.3f}   (goal <= 0.2)")
+    print(f"  filter time reduced / full UKF: {share:.3f}   (goal <= {GOAL_SHARE:g})")
+    if rec is not None:
+        for name in GOAL_S:
+            light, total = best[name]
+            rec.add(f"case1_{name}_s", f"Case 1 end to end, {LABEL[name]}", total, "s", GOAL_S[name])
+            for part, t in light.timings.items():
+                rec.add(f"case1_{name}_{part.replace(' ', '_')}_s", f"Case 1, {LABEL[name]}: {part}", t, "s")
+        rec.add("case1_filter_share", "Case 1 filter time, reduced / full UKF", share, "", GOAL_SHARE)
     print(f"  position RMS (lat, lon, height) m: UKF {best['ukf'][0].rms.iloc[:3].round(3).tolist()}, "
           f"EKF {best['ekf'][0].rms.iloc[:3].round(3).tolist()}")
 
@@ -135,6 +150,10 @@ def case1(scn):
     print(f"  peak RSS after the Case 1 UKF run  {peak:7.0f} MiB   (before the run {base_rss:.0f} MiB: "
           f"interpreter, numpy, numba, filterpy)")
     print(f"  peak RSS growth per sample        {(peak - base_rss) * 2**20 / n:7.0f} B")
+    if rec is not None:
+        rec.add("case1_samples", "Case 1 IMU samples", n, "")
+        rec.add("memory_bytes_per_sample", "Case 1 memory per IMU sample (full UKF)",
+                (peak - base_rss) * 2**20 / n, "B", GOAL_BYTES)
     print(f"  reference + measured (IMU, mag, temperature, vibration) arrays  "
           f"{kept / 2**20:6.0f} MiB = {kept / n:4.0f} B/sample")
     print(f"  measurements + estimates (per 1 Hz epoch, not per sample)       "
@@ -270,7 +289,38 @@ def fx_propagate_batch(x, dt, dth, dv, pdth, pdv):
     return np.r_[p[0], v[0], q[0], x[10:]]
 
 
-def comparison(res):
+def state_step_ns(res, states=31, samples=100, calls=20, repeats=7):
+    """ns a state-step of the UKF's sigma-point propagation (strapdown.propagate_batch) on one thread."""
+    im, ref = res.measured.imu, res.ref
+    k = int(np.argmax(ref.mode == DRILLING)) + 1000
+    rng = np.random.default_rng(1)
+
+    def batch():
+        q = np.repeat(ref.q_bn[k][None], states, axis=0)
+        v = np.repeat(ref.v_n[k][None], states, axis=0)
+        p = np.repeat(np.array([ref.lat[k], ref.lon[k], ref.h[k]])[None], states, axis=0)
+        return (q, v, p, np.repeat(im.dtheta[k - 1][None], states, axis=0),
+                np.repeat(im.dv[k - 1][None], states, axis=0))
+
+    bg, ba = rng.normal(0, 1e-5, (states, 3)), rng.normal(0, 1e-3, (states, 3))
+    dth, dv = im.dtheta[k:k + samples], im.dv[k:k + samples]
+    nt = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        strapdown.propagate_batch(*batch(), dth, dv, im.dt, bg, ba)  # load the kernel
+        best = math.inf
+        for _ in range(repeats):
+            xs = [batch() for _ in range(calls)]
+            t0 = time.perf_counter()
+            for x in xs:
+                strapdown.propagate_batch(*x, dth, dv, im.dt, bg, ba)
+            best = min(best, (time.perf_counter() - t0) / calls)
+    finally:
+        numba.set_num_threads(nt)
+    return best / (states * samples) * 1e9
+
+
+def comparison(res, rec=None):
     ref, im = res.ref, res.measured.imu
     k, n, rate = window(res)
     rng = np.random.default_rng(2)
@@ -347,18 +397,27 @@ def comparison(res):
     print(f"    same position fix                                 {t_pkg:8.3f}  {t_pkg1:8.3f} s")
     print(f"    Case 1's own updates (MD velocity + CUPT) instead {t_own:8.3f}  {t_own1:8.3f} s")
     print(f"  speed ratio (naive filterpy / mwd UKF, same fix)    {t_naive_200 / t_pkg:8.0f}  "
-          f"{t_naive_200 / t_pkg1:8.0f} x   (goal >= 80 x with one thread)")
+          f"{t_naive_200 / t_pkg1:8.0f} x   (goal >= {GOAL_RATIO['ukf']} x with one thread)")
     print(f"  the package's filters over the same {WINDOW_S:.0f} s through filters.run_filter, Case 1's own updates "
           f"({meas.t.size - int(np.sum(meas.k <= k))} epochs), best of 2:")
     print(f"    {'':<34}{'threads':>8} {nt:>8d}  {1:>8d}    ratio to naive filterpy ({nt} / 1 thread)")
-    rows = (("ukf", "full UKF (31 sigma points)", 80), ("ukf-reduced", "reduced UKF (pre-integrated)", 300),
-            ("ekf", "EKF", None))
+    rows = (("ukf", "full UKF (31 sigma points)", GOAL_RATIO["ukf"]),
+            ("ukf-reduced", "reduced UKF (pre-integrated)", GOAL_RATIO["ukf-reduced"]), ("ekf", "EKF", None))
     for name, label, goal in rows:
         a, b = t_run[(name, nt)], t_run[(name, 1)]
         g = f"   (goal >= {goal} x with one thread)" if goal else ""
         print(f"    {label:<42}{a:8.3f}  {b:8.3f} s  {t_naive_200 / a:8.0f}  {t_naive_200 / b:8.0f} x{g}")
     print(f"    reduced / full UKF filter time (1 thread): {t_run[('ukf-reduced', 1)] / t_run[('ukf', 1)]:.3f}   "
           f"EKF / full UKF: {t_run[('ekf', 1)] / t_run[('ukf', 1)]:.3f}")
+    if rec is not None:
+        rec.add("ratio_ukf_same_fix", "full UKF vs naive filterpy, same fix",
+                t_naive_200 / t_pkg1, "x", GOAL_RATIO["ukf"], "min")
+        for name in GOAL_RATIO:
+            rec.add(f"ratio_{name}_run_filter", f"{LABEL[name]} vs naive filterpy, own updates",
+                    t_naive_200 / t_run[(name, 1)], "x", GOAL_RATIO[name], "min")
+        ns = state_step_ns(res)
+        print(f"  the UKF's sigma-point propagation on one thread: {ns:.0f} ns a state-step (31 states x 100 samples)")
+        rec.add("state_step_ns", "sigma-point propagation per state and sample", ns, "ns")
     m = min(len(pos_naive), len(pos_pkg))
     if m:
         e_n = np.linalg.norm(pos_naive[:m] - ref.pos_w[fixes[0][:m]], axis=1).max()
@@ -370,6 +429,14 @@ def comparison(res):
 
 def main():
     t_start = time.perf_counter()
+    rec = None
+    if "--record" in sys.argv[1:]:
+        if "--stretch-only" in sys.argv[1:]:
+            sys.exit("bench_filters.py: --record needs the Case 1 runs: leave out --stretch-only")
+        from record import Record
+
+        rec = Record("bench_filters.py")
+        rec.meta["sigma_points_threaded"] = strapdown.cores_free()  # at the start (mwd.strapdown.cores_free)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; numba {numba.get_num_threads()} threads; "
           f"the UKF's sigma-point batches {'multi-threaded' if strapdown.cores_free() else 'serial'} at this load "
           f"(mwd.strapdown.cores_free)")
@@ -377,12 +444,14 @@ def main():
     if "--stretch-only" in sys.argv[1:]:
         res = scenarios.run(scn, "ekf")
     else:
-        res = case1(scn)
-    comparison(res)
+        res = case1(scn, rec)
+    comparison(res, rec)
     if "--one-thread" in sys.argv[1:]:
         case1_one_thread(scn)
     print(f"numba threading layer {numba.threading_layer()}; load average now {os.getloadavg()[0]:.1f}; "
           f"whole script {time.perf_counter() - t_start:.0f} s")
+    if rec is not None:
+        rec.write()
 
 
 if __name__ == "__main__":

@@ -10,6 +10,8 @@ default); the rest of the table covers the whole run.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -281,3 +283,63 @@ def estimate_and_reference(estimates, errors: pd.DataFrame, origin) -> pd.DataFr
         out[c + "_est"] = values[c]
         out[c + "_ref"] = ref
     return pd.DataFrame(out)
+
+
+def goal_table(figures, source="benchmark record") -> pd.DataFrame:
+    """The figures that carry a goal, each against it: what a benchmark record (``benchmarks/record.py``) holds.
+
+    Parameters
+    ----------
+    figures : list of dict
+        Each with ``key``, ``label``, ``value`` and ``unit``, and ``goal``
+        (a number, or ``None`` for a figure without one) and ``goal_is``
+        (``"max"``: the value should be at most the goal; ``"min"``: at
+        least).
+    source : str
+        Named in the error message (e.g. the record's file).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``key``, one row per figure with a goal: ``figure`` (the
+        label), ``goal`` (e.g. ``"<= 6 s"``), ``measured``, ``met`` (bool)
+        and ``verdict`` (``"met"``, or ``"missed by"`` the difference and its
+        share of the goal). Times and ratios are given to three significant
+        figures.
+
+    Raises
+    ------
+    ValueError
+        Naming the source, the figure and the field when a field is missing
+        or a value is not a finite number.
+    """
+    def number(v, what, key):
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            x = math.nan
+        if not math.isfinite(x):
+            raise ValueError(f"{source}: figure {key!r}: {what} {v!r} is not a finite number")
+        return x
+
+    def fmt(x, unit):
+        text = f"{x:.3g}" if abs(x) < 1000 else f"{x:,.0f}"
+        return text + ("x" if unit == "x" else f" {unit}" if unit else "")
+
+    rows = {}
+    for f in figures:
+        key = f.get("key", "?")
+        for field in ("label", "value", "unit", "goal", "goal_is"):
+            if field not in f:
+                raise ValueError(f"{source}: figure {key!r}: no {field!r}")
+        if f["goal"] is None:
+            continue
+        if f["goal_is"] not in ("max", "min"):
+            raise ValueError(f"{source}: figure {key!r}: goal_is {f['goal_is']!r}: expected 'max' or 'min'")
+        value, goal = number(f["value"], "value", key), number(f["goal"], "goal", key)
+        met = value <= goal if f["goal_is"] == "max" else value >= goal
+        short = abs(value - goal)
+        verdict = "met" if met else f"missed by {fmt(short, f['unit'])} ({100 * short / abs(goal):.0f} %)"
+        rows[key] = {"figure": f["label"], "goal": ("<= " if f["goal_is"] == "max" else ">= ") + fmt(goal, f["unit"]),
+                     "measured": fmt(value, f["unit"]), "met": met, "verdict": verdict}
+    return pd.DataFrame.from_dict(rows, orient="index", columns=["figure", "goal", "measured", "met", "verdict"])
