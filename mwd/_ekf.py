@@ -23,7 +23,8 @@ from numba import njit
 
 from ._kernels.filters import boxplus_kernel
 from ._kernels.filters import cholesky as _cholesky
-from ._kernels.filters import add_into, error_transition, set_mat, set_vec, solve, symmetrize
+from ._kernels.filters import add_into, error_transition, previous_increments, set_mat, set_vec, solve
+from ._kernels.filters import correct_state, record_state, stack_scratch, symmetrize
 from ._kernels.strapdown import propagate_batch_serial
 from ._kernels.units import wrap_pi as _wrap
 from .updates import compiled_model, stack_epoch
@@ -77,15 +78,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     C = np.empty((3, 3))
     tmp = np.empty(3)
     F = np.zeros((NX, NX))
-    n_kinds = rows.shape[0]
-    n_z = 0
-    for u in range(n_kinds):
-        n_z += rows[u]
-    kinds = np.empty(n_kinds, np.int64)
-    nrow = np.empty(n_kinds, np.int64)
-    z = np.empty(n_z)
-    Rd = np.empty(n_z)
-    ang = np.zeros(n_z, np.bool_)
+    n_z, kinds, nrow, z, Rd, ang = stack_scratch(rows)
     Z = np.empty((2 * NX + 1, n_z))
     g = np.zeros((n_z, NA))
     L = np.empty((n_z, n_z))
@@ -95,14 +88,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
     for j in range(n_ep):
         k = ep_k[j]
         # ---- prediction
-        if k_prev > 0:
-            for a in range(3):
-                pdth[0, a] = dtheta[k_prev - 1, a]
-                pdv[0, a] = dv[k_prev - 1, a]
-        else:
-            for a in range(3):
-                pdth[0, a] = 0.0
-                pdv[0, a] = 0.0
+        previous_increments(dtheta, dv, k_prev, pdth, pdv)
         T = dt * (k - k_prev)
         q_start = q[0].copy()
         # the one state, by the UKF's own compiled propagation (numba compiles the mechanization once for both)
@@ -231,12 +217,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 Kt = solve(Lm.T, Kt)
                 K = Kt.T.copy()
                 dx = (K @ nu).reshape(1, N)
-                qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
-                set_mat(q, qn)
-                set_mat(v, vn)
-                set_mat(pos, pn)
-                set_mat(bg, bgn)
-                set_mat(ba, ban)
+                correct_state(q, v, pos, bg, ba, dx)
                 if aug:
                     for s in range(NA):
                         aug_x[s] += dx[0, NX + s]
@@ -253,13 +234,7 @@ def ekf_run(q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail, tab_z, t
                 symmetrize(P)
                 if not _cholesky(P, LP[:N, :N]):  # the layout of the other call: one compiled cholesky
                     return j, 1
-        set_vec(out_q[j], q[0])
-        set_vec(out_v[j], v[0])
-        set_vec(out_pos[j], pos[0])
-        set_vec(out_bg[j], bg[0])
-        set_vec(out_ba[j], ba[0])
-        for a in range(NX):
-            out_sigma[j, a] = math.sqrt(P[a, a])
+        record_state(j, q, v, pos, bg, ba, P, out_q, out_v, out_pos, out_bg, out_ba, out_sigma)
         if aug:
             for s in range(NA):
                 out_aug[j, s] = aug_x[s]

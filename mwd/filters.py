@@ -1061,6 +1061,48 @@ def _check_recovery(inflate, gate, n, gate_inflate=None):
 EKF_CHUNK = 2000
 
 
+def compiled_outputs(n, ns, full_cov):
+    """The arrays a compiled filter loop fills for ``n`` epochs of an ``ns``-state covariance.
+
+    Returns ``out`` (the list ``q`` (n, 4), ``v``, ``pos``, ``bg``, ``ba`` (n, 3) and the state sigmas
+    (n, 15)), the update counts per kind, the NIS per epoch and kind (NaN where none) and the covariances
+    (n, ns, ns), or an empty (0, ns, ns) array without ``full_cov``."""
+    out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
+           np.empty((n, N_STATES))]
+    return (out, np.zeros(len(KIND_NAMES), np.int64), np.full((n, len(KIND_NAMES)), np.nan),
+            np.empty((n if full_cov else 0, ns, ns)))
+
+
+def run_in_chunks(filt, meas: Measurements, epochs, tab, k_start, chunk, run_chunk, progress, describe):
+    """Drive a compiled filter loop over ``epochs`` a chunk at a time, the progress callback between chunks.
+
+    ``run_chunk(sl, k_prev)`` runs the epochs ``epochs[sl]`` from IMU sample ``k_prev`` and returns the
+    index in the chunk of the epoch whose covariance failed (-1 if none) and the loop's stage code. In
+    survey mode (``meas.survey``) the chunks end at the stations, whose coordinates come from the filter's
+    own surveys (:func:`mwd.survey_mode.chunk_ranges`). Sets ``filt.t`` to each chunk's last epoch.
+
+    Raises
+    ------
+    FilterDivergence
+        Naming the time of the failed epoch and ``describe(stage, i)`` of its index among the epochs.
+    """
+    n = epochs.size
+    k_prev = k_start
+    chain = meas.survey
+    for a, b in survey_mode.chunk_ranges(n, chunk, chain, epochs):
+        if chain is not None:
+            chain.before(a, epochs, filt.x.q[0], tab)
+        j_bad, stage = run_chunk(slice(a, b), int(k_prev))
+        if j_bad >= 0:
+            j = epochs[a + j_bad]
+            raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
+                                   f"{describe(stage, a + j_bad)}")
+        k_prev = meas.k[epochs[b - 1]]
+        filt.t = meas.t[epochs[b - 1]]
+        if progress is not None:
+            progress(b, n)
+
+
 def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, full_cov=False, smooth=False,
                       inflate=None, gate=None, gate_inflate=None, max_consecutive=3):
     fc = filt.cfg
@@ -1085,37 +1127,24 @@ def _run_ekf_compiled(filt, imu, meas: Measurements, origin, k_start, progress, 
     ns = filt.P.shape[0]
     qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
     r0, Cen = origin_frame(origin)
-    out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
-           np.empty((n, N_STATES))]
-    counts = np.zeros(len(KIND_NAMES), np.int64)
-    out_nis = np.full((n, len(KIND_NAMES)), np.nan)
-    out_cov = np.empty((n if full_cov else 0, ns, ns))
+    out, counts, out_nis, out_cov = compiled_outputs(n, ns, full_cov)
     mom = ForwardMoments.empty(n if smooth else 0, "transition", out_cov, ns)
     pred = (mom.q_pred, mom.v_pred, mom.pos_pred, mom.bg_pred, mom.ba_pred, mom.P_pred, mom.link)
     x = filt.x
     ep_k = meas.k[epochs].astype(np.int64)
-    k_prev = k_start
-    chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
-    for a, b in survey_mode.chunk_ranges(n, EKF_CHUNK, chain, epochs):
-        if chain is not None:
-            chain.before(a, epochs, x.q[0], tab)
-        sl = slice(a, b)
-        j_bad, _stage = _ekf.ekf_run(
-            x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
+
+    def chunk(sl, k_prev):
+        return _ekf.ekf_run(
+            x.q, x.v, x.pos, x.bg, x.ba, filt.P, imu.dtheta, imu.dv, float(imu.dt), k_prev, ep_k[sl],
             tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, _JAC_DELTAS, _JAC_STEP,
             r0, Cen, filt.coupling == "mid", *(o[sl] for o in out), counts, out_nis[sl],
             out_cov[sl] if full_cov else out_cov, *(o[sl] for o in pred),
             infl[sl] if inflate is not None else infl, thresholds, g_infl, int(max_consecutive), in_a_row,
             out_rej[sl], aug.x, aug_g[sl] if n_aug else aug_g, aug.tau, aug.sigma,
             aug_reset[sl] if n_aug else aug_reset, out_aug[sl])
-        if j_bad >= 0:
-            j = epochs[a + j_bad]
-            raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
-                                   f"after {tab.names(a + j_bad)}")
-        k_prev = meas.k[epochs[b - 1]]
-        filt.t = meas.t[epochs[b - 1]]
-        if progress is not None:
-            progress(b, n)
+
+    run_in_chunks(filt, meas, epochs, tab, k_start, EKF_CHUNK, chunk, progress,
+                  lambda stage, i: f"after {tab.names(i)}")
     names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
     if smooth and n_aug:  # the predicted augmented states: the filtered ones of the epoch before, times the factors
         filt_aug = np.vstack([aug_start[None, :], out_aug[:-1, :n_aug]])

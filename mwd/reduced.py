@@ -69,8 +69,7 @@ import numpy as np
 
 from ._kernels import reduced as _kr
 from .files import comment_lines
-from .filters import N_STATES, Estimates, FilterDivergence, merwe_weights
-from .survey_mode import chunk_ranges
+from .filters import N_STATES, Estimates, compiled_outputs, merwe_weights, run_in_chunks
 from .updates import KIND_NAMES, origin_frame, tabulate
 
 #: the ways the covariance crosses a filter cycle
@@ -119,33 +118,20 @@ class ReducedUKF:
         tab = tabulate(meas, epochs, meas.config)
         qdiag = np.repeat([fc.q_pos, fc.q_vel, fc.q_att, fc.q_bg, fc.q_ba], 3) ** 2
         r0, Cen = origin_frame(origin)
-        out = [np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)),
-               np.empty((n, N_STATES))]
-        counts = np.zeros(len(KIND_NAMES), np.int64)
-        out_nis = np.full((n, len(KIND_NAMES)), np.nan)
-        out_cov = np.empty((n if full_cov else 0, N_STATES, N_STATES))
+        out, counts, out_nis, out_cov = compiled_outputs(n, N_STATES, full_cov)
         x = self.x
         ep_k = meas.k[epochs].astype(np.int64)
-        k_prev = k_start
         mode = PREDICTIONS[self.prediction]
-        chain = meas.survey  # survey mode: the station coordinates from the filter's own surveys
-        for a, b in chunk_ranges(n, CHUNK, chain, epochs):
-            if chain is not None:
-                chain.before(a, epochs, x.q[0], tab)
-            sl = slice(a, b)
-            j_bad, stage = _kr.reduced_run(
-                mode, x.q, x.v, x.pos, x.bg, x.ba, self.P, imu.dtheta, imu.dv, float(imu.dt), int(k_prev), ep_k[sl],
+
+        def chunk(sl, k_prev):
+            return _kr.reduced_run(
+                mode, x.q, x.v, x.pos, x.bg, x.ba, self.P, imu.dtheta, imu.dv, float(imu.dt), k_prev, ep_k[sl],
                 tab.avail[sl], tab.z[sl], tab.r[sl], tab.aux[sl], tab.rows, tab.angles, qdiag, self.Wm, self.Wc,
                 float(self.scale), r0, Cen, *(o[sl] for o in out), counts, out_nis[sl],
                 out_cov[sl] if full_cov else out_cov)
-            if j_bad >= 0:
-                j = epochs[a + j_bad]
-                raise FilterDivergence(f"covariance not positive definite at t = {meas.t[j]:.2f} s "
-                                       f"({_STAGES[stage]}; updates {tab.names(a + j_bad) or 'none'})")
-            k_prev = meas.k[epochs[b - 1]]
-            self.t = meas.t[epochs[b - 1]]
-            if progress is not None:
-                progress(b, n)
+
+        run_in_chunks(self, meas, epochs, tab, k_start, CHUNK, chunk, progress,
+                      lambda stage, i: f"({_STAGES[stage]}; updates {tab.names(i) or 'none'})")
         names = {k: int(c) for k, c in zip(KIND_NAMES, counts) if c}
         return Estimates(meas.t[epochs], *out, [names], out_nis, out_cov if full_cov else None)
 

@@ -497,6 +497,40 @@ def test_elementwise_helpers_are_the_array_expressions(rng):
     np.testing.assert_array_equal(v, B[2])
 
 
+def test_the_filter_loops_epoch_helpers_are_their_array_expressions(rng):
+    # what the compiled EKF and reduced-UKF loops share at each epoch, against the NumPy lines they replace
+    dtheta, dv = rng.normal(size=(10, 3)), rng.normal(size=(10, 3))
+    pdth, pdv = np.full((1, 3), np.nan), np.full((1, 3), np.nan)
+    kfilt.previous_increments(dtheta, dv, 4, pdth, pdv)
+    np.testing.assert_array_equal(pdth[0], dtheta[3])
+    np.testing.assert_array_equal(pdv[0], dv[3])
+    kfilt.previous_increments(dtheta, dv, 0, pdth, pdv)
+    assert not pdth.any() and not pdv.any()
+
+    n_z, kinds, nrow, z, Rd, ang = kfilt.stack_scratch(np.array([3, 1, 2], np.int64))
+    assert n_z == 6 and kinds.shape == nrow.shape == (3,) and z.shape == Rd.shape == (6,)
+    assert ang.dtype == np.bool_ and ang.shape == (6,) and not ang.any()
+
+    q0 = rng.normal(size=4)
+    q0 /= np.linalg.norm(q0)
+    x = [q0[None].copy(), rng.normal(size=(1, 3)), np.array([[0.9, -1.9, 300.0]]), rng.normal(size=(1, 3)),
+         rng.normal(size=(1, 3))]
+    dx = rng.normal(scale=1e-3, size=(1, 17))  # two augmented states after the 15: left alone
+    want = kfilt.boxplus_kernel(*(a[0] for a in x), dx)
+    kfilt.correct_state(*x, dx)
+    for got, w in zip(x, want):
+        np.testing.assert_array_equal(got, w)
+
+    P = _spd(rng, 17)
+    outs = [np.zeros((3, 4)), np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)),
+            np.zeros((3, 15))]
+    kfilt.record_state(1, *x, P, *outs)
+    for got, w in zip(outs[:5], x):
+        np.testing.assert_array_equal(got[1], w[0])
+        assert not got[[0, 2]].any()
+    np.testing.assert_array_equal(outs[5][1], np.sqrt(np.diag(P)[:15]))
+
+
 @pytest.mark.parametrize("mid", [True, False])
 def test_error_transition_is_its_array_expression(rng, mid):
     # Phi = I + F T + (F T)^2 / 2, written element by element: bit for bit the compiled array expression

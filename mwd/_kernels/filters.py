@@ -290,6 +290,59 @@ def set_mat(dst, src):
 
 
 @njit(cache=True)
+def correct_state(q, v, pos, bg, ba, dx):
+    """The one state ``q`` (1, 4), ``v``, ``pos``, ``bg``, ``ba`` (1, 3) moved by the error-state correction
+    ``dx`` (1, >= 15) in place: :func:`boxplus_kernel` of the state."""
+    qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx)
+    set_mat(q, qn)
+    set_mat(v, vn)
+    set_mat(pos, pn)
+    set_mat(bg, bgn)
+    set_mat(ba, ban)
+
+
+@njit(cache=True)
+def record_state(j, q, v, pos, bg, ba, P, out_q, out_v, out_pos, out_bg, out_ba, out_sigma):
+    """Row ``j`` of the outputs: the one state's ``q``, ``v``, ``pos``, ``bg``, ``ba`` and the standard
+    deviations of the first ``out_sigma.shape[1]`` states from the diagonal of ``P``."""
+    set_vec(out_q[j], q[0])
+    set_vec(out_v[j], v[0])
+    set_vec(out_pos[j], pos[0])
+    set_vec(out_bg[j], bg[0])
+    set_vec(out_ba[j], ba[0])
+    for a in range(out_sigma.shape[1]):
+        out_sigma[j, a] = math.sqrt(P[a, a])
+
+
+@njit(cache=True)
+def stack_scratch(rows):
+    """The work arrays of one epoch's stacked update, for update kinds of ``rows`` (K,) rows each.
+
+    Returns the most rows an epoch can stack ``n_z`` (the sum of ``rows``), the present kinds and their row
+    counts (K,) int64, the measurement vector and the diagonal of its noise (n_z,) and its angle flags
+    (n_z,) bool (all False)."""
+    n_z = 0
+    for u in range(rows.shape[0]):
+        n_z += rows[u]
+    return (n_z, np.empty(rows.shape[0], np.int64), np.empty(rows.shape[0], np.int64), np.empty(n_z),
+            np.empty(n_z), np.zeros(n_z, np.bool_))
+
+
+@njit(cache=True)
+def previous_increments(dtheta, dv, k, pdth, pdv):
+    """The increments of sample ``k - 1`` into ``pdth[0]``, ``pdv[0]`` (zeros at ``k = 0``): the previous
+    sample of the coning and sculling terms when one state is propagated from sample ``k``."""
+    if k > 0:
+        for a in range(3):
+            pdth[0, a] = dtheta[k - 1, a]
+            pdv[0, a] = dv[k - 1, a]
+    else:
+        for a in range(3):
+            pdth[0, a] = 0.0
+            pdv[0, a] = 0.0
+
+
+@njit(cache=True)
 def symmetrize(P):
     """``P[:, :] = 0.5 * (P + P.T)`` in place (the sum is the same in either order)."""
     n = P.shape[0]

@@ -26,8 +26,8 @@ from numba import njit
 from ..updates import compiled_model, stack_epoch
 from .attitude import dcm, q_rotvec, qmul
 from .earth import gravity
-from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, set_mat, set_vec, slow_couplings
-from .filters import solve, symmetrize
+from .filters import boxminus_kernel, boxplus_kernel, cholesky, error_transition, set_mat, slow_couplings
+from .filters import correct_state, previous_increments, record_state, solve, stack_scratch, symmetrize
 from .strapdown import propagate_batch_serial
 from .units import wrap_pi as _wrap
 
@@ -262,15 +262,7 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
     tmp = np.empty(3)
     Fs = np.zeros((N, N))
     F = np.zeros((N, N))
-    n_kinds = rows.shape[0]
-    n_z = 0
-    for u in range(n_kinds):
-        n_z += rows[u]
-    kinds = np.empty(n_kinds, np.int64)
-    nrow = np.empty(n_kinds, np.int64)
-    z = np.empty(n_z)
-    Rd = np.empty(n_z)
-    ang = np.zeros(n_z, np.bool_)
+    n_z, kinds, nrow, z, Rd, ang = stack_scratch(rows)
     Z = np.empty((ns, n_z))
     L = np.empty((N, N))
     Lz = np.empty((n_z, n_z))
@@ -279,14 +271,7 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
     k_prev = k_start
     for j in range(n_ep):
         k = ep_k[j]
-        if k_prev > 0:
-            for a in range(3):
-                pdth[0, a] = dtheta[k_prev - 1, a]
-                pdv[0, a] = dv[k_prev - 1, a]
-        else:
-            for a in range(3):
-                pdth[0, a] = 0.0
-                pdv[0, a] = 0.0
+        previous_increments(dtheta, dv, k_prev, pdth, pdv)
         T = dt * (k - k_prev)
         q_start = q[0].copy()
         if mode == PREINTEGRATED:
@@ -346,22 +331,11 @@ def reduced_run(mode, q, v, pos, bg, ba, P, dtheta, dv, dt, k_start, ep_k, avail
                 x = solve(Pzz[rr:rr + nr, rr:rr + nr], vk.reshape(1, nr).T)[:, 0].copy()
                 out_nis[j, kinds[u]] = vk @ x
                 rr += nr
-            qn, vn, pn, bgn, ban = boxplus_kernel(q[0], v[0], pos[0], bg[0], ba[0], dx.reshape(1, N))
-            set_mat(q, qn)
-            set_mat(v, vn)
-            set_mat(pos, pn)
-            set_mat(bg, bgn)
-            set_mat(ba, ban)
+            correct_state(q, v, pos, bg, ba, dx.reshape(1, N))
             set_mat(P, Pn)
             if not cholesky(P, L[:N, :N]):  # the layout of the other calls: one compiled cholesky
                 return j, 3
-        set_vec(out_q[j], q[0])
-        set_vec(out_v[j], v[0])
-        set_vec(out_pos[j], pos[0])
-        set_vec(out_bg[j], bg[0])
-        set_vec(out_ba[j], ba[0])
-        for a in range(N):
-            out_sigma[j, a] = math.sqrt(P[a, a])
+        record_state(j, q, v, pos, bg, ba, P, out_q, out_v, out_pos, out_bg, out_ba, out_sigma)
         if out_cov.shape[0] > 0:
             set_mat(out_cov[j], P)
     return -1, 0
