@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__, consistency, filters, metrics, montecarlo, scenarios
-from .files import comment_fields, write_commented_csv
+from .files import check_made_by, comment_fields, write_commented_csv
 from .kinematics import DRILLING
 from .paths import DATA_DIR
 
@@ -346,16 +346,11 @@ def read_results(folder=None, check=True) -> Cache:
     path = folder / TABLE_FILE
     meta = comment_fields(path, REMEDY)
     if check:
-        if meta.get("package version") != __version__:
-            raise ValueError(f"{path}: made by package version {meta.get('package version')!r}, this is "
-                             f"{__version__!r}; {REMEDY}")
-        for key, h in meta.items():
-            if key.startswith("scenario hash "):
-                case, name = key[len("scenario hash "):].split("/")
-                now = montecarlo.scenario_hash(ablated(scenarios.load_scenario(case), name))
-                if now != h:
-                    raise ValueError(f"{path}: the scenario of {case}/{name} has changed since the file was made; "
-                                     f"{REMEDY}")
+        jobs = [key[len("scenario hash "):].split("/") for key in meta if key.startswith("scenario hash ")]
+        now = {f"scenario hash {case}/{name}": (f"{case}/{name}",
+                                                montecarlo.scenario_hash(ablated(scenarios.load_scenario(case), name)))
+               for case, name in jobs}
+        check_made_by(path, meta, REMEDY, now, version_key="package version")
     for f in (DRAWS_FILE, EPOCHS_FILE):
         comment_fields(folder / f, REMEDY)
     return Cache(meta, pd.read_csv(path, comment="#"), pd.read_csv(folder / DRAWS_FILE, comment="#"),

@@ -95,6 +95,38 @@ def comment_fields(path, remedy="") -> dict:
     return dict(line.strip().split(": ", 1) for line in comment_lines(path, remedy) if ": " in line)
 
 
+def check_made_by(path, meta: dict, remedy: str, scenarios: dict, version_key="package_version"):
+    """Refuse a results file made by another package version or for scenarios that have changed since.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file, named in the message.
+    meta : dict
+        Its provenance lines (:func:`comment_fields`).
+    remedy : str
+        What remakes it, ending each message (e.g. ``"run tools/results_shocks.py"``).
+    scenarios : dict
+        ``{key in meta: (what, hash now)}``: the scenario hash each job was made with is ``meta[key]``;
+        ``what`` names the job in the message.
+    version_key : str
+        The key of the package version in ``meta``.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the version or the job that no longer matches.
+    """
+    from . import __version__  # noqa: PLC0415 (the package imports this module)
+
+    if meta.get(version_key) != __version__:
+        raise ValueError(f"{path}: made by package version {meta.get(version_key)!r}, this is {__version__!r}; "
+                         f"{remedy}")
+    for key, (what, now) in scenarios.items():
+        if meta.get(key) != now:
+            raise ValueError(f"{path}: the scenario of {what} has changed since the file was made; {remedy}")
+
+
 def write_commented_csv(path, comments, frame: pd.DataFrame, float_format=None) -> Path:
     """Write ``frame`` as CSV (no index) after its provenance lines, atomically: ``# `` + each line of
     ``comments`` (read back by :func:`comment_lines`), then the table; a temporary file beside ``path`` is
@@ -130,6 +162,16 @@ def keep_part(part, frame: pd.DataFrame, scenario_hash):
     tmp = part.parent / f".{part.name}.tmp"
     frame.assign(scenario_hash=scenario_hash).to_csv(tmp, index=False)
     os.replace(tmp, part)
+
+
+def part_or_run(part, scenario_hash, rows, run):
+    """A job's rows: those kept at ``part`` when they are of ``scenario_hash`` and ``rows`` long
+    (:func:`finished_part`), else ``run()``'s frame, kept there for the next time (:func:`keep_part`)."""
+    frame = finished_part(part, scenario_hash, rows)
+    if frame is None:
+        frame = run()
+        keep_part(part, frame, scenario_hash)
+    return frame
 
 
 def read_csv_columns(path, columns):

@@ -82,7 +82,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import magnetics
-from .files import comment_fields
+from .files import check_made_by, comment_fields
 from .imu import IMUData
 from .units import DEG, G0, wrap_2pi
 
@@ -641,20 +641,17 @@ def read_results(folder=None, check=True):
     """
     import pandas as pd  # noqa: PLC0415
 
-    from . import __version__, montecarlo, scenarios  # noqa: PLC0415
+    from . import montecarlo, scenarios  # noqa: PLC0415
 
     folder = _results_dir() if folder is None else folder
     path = folder / RESULTS_FILE
-    meta = comment_fields(path, "run tools/results_hwd.py")
-    comment_fields(folder / EPOCHS_FILE, "run tools/results_hwd.py")
+    remedy = "run tools/results_hwd.py"
+    meta = comment_fields(path, remedy)
+    comment_fields(folder / EPOCHS_FILE, remedy)
     if check:
-        if meta.get("package_version") != __version__:
-            raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
-                             f"{__version__!r}; run tools/results_hwd.py")
-        for label, name, _, _ in RESULT_JOBS:
-            if meta.get(f"scenario_hash {label}") != montecarlo.scenario_hash(scenarios.load_scenario(name)):
-                raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was made; "
-                                 "run tools/results_hwd.py")
+        check_made_by(path, meta, remedy, {
+            f"scenario_hash {label}": (f"{label!r} ({name})", montecarlo.scenario_hash(scenarios.load_scenario(name)))
+            for label, name, _, _ in RESULT_JOBS})
     verdicts = {}
     for key, text in meta.items():
         if key.startswith("nees_heading "):

@@ -1163,26 +1163,25 @@ def filter_results_table(runs=FILTER_RUNS, jobs=FILTER_JOBS, part_dir=None, prog
 
     import pandas as pd
 
-    from .files import finished_part, keep_part
+    from .files import part_or_run
     from .montecarlo import scenario_hash
     from .scenarios import error_free, load_scenario
+
+    def run(label, name, scn):
+        shared = error_free(scn)
+        rows = []
+        for seed in range(1, runs + 1):
+            rows.append({"label": label, "scenario": name, **filter_draw(scn, seed, shared)})
+            if progress is not None:
+                progress(label, seed)
+        return pd.DataFrame(rows)
 
     frames, hashes = [], {}
     for label, name in jobs:
         scn = load_scenario(name)
         hashes[label] = h = scenario_hash(with_state(scn))
         part = None if part_dir is None else Path(part_dir) / f"{name}.csv"
-        frame = finished_part(part, h, runs)
-        if frame is None:
-            shared = error_free(scn)
-            rows = []
-            for seed in range(1, runs + 1):
-                rows.append({"label": label, "scenario": name, **filter_draw(scn, seed, shared)})
-                if progress is not None:
-                    progress(label, seed)
-            frame = pd.DataFrame(rows)
-            keep_part(part, frame, h)
-        frames.append(frame)
+        frames.append(part_or_run(part, h, runs, lambda: run(label, name, scn)))
     return pd.concat(frames, ignore_index=True), hashes
 
 
@@ -1211,21 +1210,17 @@ def read_filter_results(path=None, check=True):
     was made by another package version or for scenarios that have changed since."""
     import pandas as pd
 
-    from . import __version__
-    from .files import comment_fields
+    from .files import check_made_by, comment_fields
     from .montecarlo import scenario_hash
     from .scenarios import load_scenario
 
     path = _filter_results_path() if path is None else path
-    meta = comment_fields(path, "run tools/results_interference.py")
+    remedy = "run tools/results_interference.py"
+    meta = comment_fields(path, remedy)
     if check:
-        if meta.get("package_version") != __version__:
-            raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
-                             f"{__version__!r}; run tools/results_interference.py")
-        for label, name in FILTER_JOBS:
-            if meta.get(f"scenario_hash {label}") != scenario_hash(with_state(load_scenario(name))):
-                raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was "
-                                 "made; run tools/results_interference.py")
+        check_made_by(path, meta, remedy, {f"scenario_hash {label}": (f"{label!r} ({name})",
+                                                                      scenario_hash(with_state(load_scenario(name))))
+                                           for label, name in FILTER_JOBS})
     return pd.read_csv(path, comment="#")
 
 

@@ -64,7 +64,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .files import comment_fields, finished_part, keep_part, write_commented_csv
+from .files import check_made_by, comment_fields, part_or_run, write_commented_csv
 from .imu import IMUData
 from .metrics import RMS_COLUMNS
 from .paths import DATA_DIR
@@ -293,14 +293,10 @@ def results_table(workers=2, jobs=RESULT_JOBS, part_dir=None):
         scn = job_scenario(name, det)
         hashes[label] = h = montecarlo.scenario_hash(scn)
         part = None if part_dir is None else Path(part_dir) / f"{label.replace(' ', '_').replace(',', '')}.csv"
-        frame = finished_part(part, h, runs)
-        if frame is None:
-            rows = [{"label": label, "scenario": name, "filter": filt,
-                     **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}}
-                    for row, _ in montecarlo.run_draws(scn, filt, list(range(1, runs + 1)), workers=workers)]
-            frame = pd.DataFrame(rows)
-            keep_part(part, frame, h)
-        frames.append(frame)
+        frames.append(part_or_run(part, h, runs, lambda: pd.DataFrame([
+            {"label": label, "scenario": name, "filter": filt,
+             **{k: v for k, v in row.items() if k not in montecarlo.MACHINE_COLUMNS}}
+            for row, _ in montecarlo.run_draws(scn, filt, list(range(1, runs + 1)), workers=workers)])))
     return pd.concat(frames, ignore_index=True), hashes
 
 
@@ -348,19 +344,15 @@ def rehash_results(path=None):
 def read_results(path=None, check=True):
     """The table of :func:`write_results`; ValueError (naming the file) when it was made by another package
     version or for scenarios that have changed since (``check``), or when it is missing."""
-    from . import __version__, montecarlo  # noqa: PLC0415 (see results_table)
+    from . import montecarlo  # noqa: PLC0415 (see results_table)
 
     path = _results_path() if path is None else path
-    meta = comment_fields(path, "run tools/results_shocks.py")
+    remedy = "run tools/results_shocks.py"
+    meta = comment_fields(path, remedy)
     if check:
-        if meta.get("package_version") != __version__:
-            raise ValueError(f"{path}: made by package version {meta.get('package_version')!r}, this is "
-                             f"{__version__!r}; run tools/results_shocks.py")
-        for label, name, _, det, _ in RESULT_JOBS:
-            have = meta.get(f"scenario_hash {label}")
-            if have != montecarlo.scenario_hash(job_scenario(name, det)):
-                raise ValueError(f"{path}: the scenario of {label!r} ({name}) has changed since the file was "
-                                 "made; run tools/results_shocks.py")
+        check_made_by(path, meta, remedy, {f"scenario_hash {label}": (f"{label!r} ({name})",
+                                                                      montecarlo.scenario_hash(job_scenario(name, det)))
+                                           for label, name, _, det, _ in RESULT_JOBS})
     return pd.read_csv(path, comment="#")
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mwd import files
+from mwd import files, paths
 
 
 def test_read_csv_columns_matches_names_and_counts_data_rows(tmp_path):
@@ -165,3 +165,44 @@ def test_comment_lines_and_fields_read_a_cached_tables_provenance(tmp_path):
     assert files.comment_fields(path) == {"made by": "tools/x.py", "no space": "kept"}
     with pytest.raises(ValueError, match=r"missing\.csv: cannot read .*; run tools/x\.py"):
         files.comment_lines(tmp_path / "missing.csv", "run tools/x.py")
+
+
+def test_check_made_by_refuses_another_version_or_a_changed_scenario(tmp_path):
+    import mwd
+
+    path = tmp_path / "results.csv"
+    meta = {"package_version": mwd.__version__, "scenario_hash a": "h1", "scenario_hash b": "h2"}
+    jobs = {"scenario_hash a": ("'a' (case1)", "h1"), "scenario_hash b": ("'b' (case3)", "h2")}
+    files.check_made_by(path, meta, "run tools/x.py", jobs)  # all current: nothing raised
+    with pytest.raises(ValueError, match=rf"results.csv: made by package version '0.0.1', this is "
+                                         rf"'{mwd.__version__}'; run tools/x.py"):
+        files.check_made_by(path, {**meta, "package_version": "0.0.1"}, "run tools/x.py", jobs)
+    with pytest.raises(ValueError, match=r"results.csv: the scenario of 'b' \(case3\) has changed since the file "
+                                         r"was made; run tools/x.py"):
+        files.check_made_by(path, meta, "run tools/x.py", {**jobs, "scenario_hash b": ("'b' (case3)", "h3")})
+    with pytest.raises(ValueError, match="made by package version None"):
+        files.check_made_by(path, {"package version": mwd.__version__}, "run tools/x.py", {})
+
+
+@pytest.mark.parametrize("module, reader, name", [
+    ("interference", "read_filter_results", "path"), ("shocks", "read_results", "path"),
+    ("heading", "read_results", "folder"), ("ablation", "read_results", "folder")])
+def test_cached_results_readers_refuse_a_file_of_another_version(module, reader, name, tmp_path):
+    """Each reader of a cached results file checks its provenance (files.check_made_by) before reading."""
+    import importlib
+    import shutil
+
+    mod = importlib.import_module(f"mwd.{module}")
+    read = getattr(mod, reader)
+    src = {"interference": lambda: mod._filter_results_path(), "shocks": lambda: mod._results_path(),
+           "heading": lambda: mod._results_dir() / mod.RESULTS_FILE,
+           "ablation": lambda: paths.DATA_DIR / "results" / mod.TABLE_FILE}[module]()
+    folder = tmp_path / "results"
+    shutil.copytree(src.parent, folder)
+    copy = folder / src.name
+    text = copy.read_text(encoding="utf-8")
+    key = "package version: " if module == "ablation" else "package_version: "
+    assert key in text
+    copy.write_text(text.replace(key, key + "0.0.0+old", 1), encoding="utf-8")  # e.g. "0.0.0+old0.5.0"
+    with pytest.raises(ValueError, match=r"made by package version '0\.0\.0\+old"):
+        read(**{name: copy if name == "path" else folder})
