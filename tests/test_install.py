@@ -1,11 +1,11 @@
 """The package installs anywhere: its wheel works outside the checkout.
 
-``test_wheel_outside_checkout`` costs about a minute on two cores (56 s at load 4, 89 s at
-load 8; marked ``slow``, ``-m "not slow"`` skips it), most of it numba compiling the kernels anew: it
-builds the wheel, installs it into a fresh virtual environment and runs commands
-from a folder with no project files. The environment borrows the third-party
-packages of the running interpreter (a ``.pth`` file), so nothing is downloaded;
-that the wheel declares them is checked by ``test_every_import_is_declared``.
+``test_wheel_outside_checkout`` (marked ``slow``, ``-m "not slow"`` skips it) builds the wheel,
+installs it into a fresh virtual environment and runs commands from a folder with no project files.
+The environment borrows the third-party packages of the running interpreter (a ``.pth`` file), so
+nothing is downloaded; that the wheel declares them is checked by ``test_every_import_is_declared``.
+It borrows the checkout's compiled numba kernels too (:func:`_borrow_compiled_kernels`), so that it
+loads them instead of spending most of a minute compiling them all again.
 """
 
 import ast
@@ -117,8 +117,48 @@ def _run(cmd, cwd, env=None, timeout=300):
     return r.stdout
 
 
+def _numba_cache_files(package):
+    """The numba cache files under ``package`` (index ``.nbi``, data ``.nbc`` and the sources' digest):
+    name -> (modification time in ns, size in bytes)."""
+    return {f.relative_to(package).as_posix(): (f.stat().st_mtime_ns, f.stat().st_size)
+            for d in package.rglob("__pycache__") for f in d.iterdir()
+            if f.suffix in (".nbi", ".nbc") or f.name == "sources.sha256"}
+
+
+def _borrow_compiled_kernels(installed):
+    """Copy the checkout's numba cache files (``__pycache__`` beside each source) beside the installed sources.
+
+    numba loads a cached kernel only when the index beside its source holds the SHA-256 of that source
+    file's bytes and the hash of the function's bytecode, for the same numba, Python and CPU: the
+    copies are used only where the installed module is byte for byte the checkout's (checked here first),
+    that is, where compiling it again would compile the same source. The digest of the kernels' sources
+    (``mwd._kernels._drop_stale_caches``) goes with them. Returns the copied files, as
+    :func:`_numba_cache_files`.
+    """
+    src = ROOT / "mwd"
+    for f in src.rglob("*.py"):
+        if "__pycache__" not in f.parts:
+            assert (installed / f.relative_to(src)).read_bytes() == f.read_bytes(), f.relative_to(ROOT)
+    for rel in _numba_cache_files(src):
+        (installed / rel).parent.mkdir(exist_ok=True)
+        shutil.copy2(src / rel, installed / rel)
+    return _numba_cache_files(installed)
+
+
 @pytest.mark.slow
 def test_wheel_outside_checkout(tmp_path):
+    """The wheel, installed outside the checkout, runs ``plan`` and ``simulate`` from another folder with the
+    checkout's output, byte for byte.
+
+    The installed package starts with the checkout's compiled numba kernels beside its sources
+    (:func:`_borrow_compiled_kernels`): numba uses a cached kernel only when the source file and the function's
+    bytecode are those it was compiled from, which holds because the installed modules are the checkout's,
+    byte for byte (checked). What the wheel decides is all still tested from the wheel: which modules and data
+    files it ships, that they import and find their data from where pip put them, and every line of Python
+    that runs; the machine code is what compiling those same sources gives (the checkout's kernels are
+    themselves tested against their NumPy references in tests/test_kernels.py). That nothing was compiled
+    anew is checked: no cache file of the installed package changed.
+    """
     # build from a copy so that the checkout gets no build/ or egg-info folders
     src = tmp_path / "src"
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
@@ -140,8 +180,17 @@ def test_wheel_outside_checkout(tmp_path):
 
     work = tmp_path / "elsewhere"
     work.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "NUMBA_CACHE_DIR")}
     env["MPLBACKEND"] = "Agg"
+
+    # the checkout's answers first: they compile into the checkout's numba cache whatever it lacks
+    here = {**env, "PYTHONPATH": str(ROOT)}
+    (work / "short_plan.yaml").write_text(SHORT_PLAN, encoding="utf-8")
+    (work / "short.yaml").write_text(SHORT_SCENARIO, encoding="utf-8")
+    listing_here = _run([sys.executable, "-m", "mwd", "plan", str(ROOT / "data" / "thesis_table_5_4.yaml")],
+                        cwd=work, env=here)
+    table_here = _run([sys.executable, "-m", "mwd", "simulate", "short.yaml"], cwd=work, env=here)
+    borrowed_kernels = _borrow_compiled_kernels(purelib / "mwd")
 
     found = json.loads(_run([py, "-c", PROBE], cwd=work, env=env))
     assert Path(found["mwd"]).is_relative_to(purelib), found
@@ -151,12 +200,9 @@ def test_wheel_outside_checkout(tmp_path):
         assert (purelib / "mwd" / "data" / rel).read_bytes() == (ROOT / "data" / rel).read_bytes(), rel
 
     # the same answers as the checkout, byte for byte
-    here = {**env, "PYTHONPATH": str(ROOT)}
-    listing = _run([py, "-m", "mwd", "plan", "thesis_table_5_4"], cwd=work, env=env)
-    assert listing == _run([sys.executable, "-m", "mwd", "plan", str(ROOT / "data" / "thesis_table_5_4.yaml")],
-                           cwd=work, env=here)
-    (work / "short_plan.yaml").write_text(SHORT_PLAN, encoding="utf-8")
-    (work / "short.yaml").write_text(SHORT_SCENARIO, encoding="utf-8")
+    assert _run([py, "-m", "mwd", "plan", "thesis_table_5_4"], cwd=work, env=env) == listing_here
     table = _run([py, "-m", "mwd", "simulate", "short.yaml"], cwd=work, env=env)
     assert "short (UKF)" in table
-    assert table == _run([sys.executable, "-m", "mwd", "simulate", "short.yaml"], cwd=work, env=here)
+    assert table == table_here
+    # the installed package loaded the borrowed kernels: a compile would have written its index or data file
+    assert _numba_cache_files(purelib / "mwd") == borrowed_kernels
