@@ -461,10 +461,16 @@ def test_triad_compose_against_numpy(rng):
 
 def test_solve_is_numbas_linalg_solve_bit_for_bit(rng):
     # kfilt.solve makes numba's np.linalg.solve's LAPACK call (dgesv on Fortran-ordered copies): the same bits,
-    # on the layouts the filter loops pass (a lower Cholesky factor, its transpose, a block of S; b transposed)
+    # on the layouts the filter loops pass (a lower Cholesky factor, its transpose, a block of S; b transposed).
+    # numba's solve copies both operands to Fortran order before dgesv, so its bits do not depend on the
+    # operands' layouts: the reference is called on C-ordered copies, one compile instead of one per layout pair
     import numba
 
-    ref = numba.njit(lambda a, b: np.linalg.solve(a, b))
+    solve_c = numba.njit(lambda a, b: np.linalg.solve(a, b))
+
+    def ref(a, b):
+        return solve_c(np.ascontiguousarray(a), np.ascontiguousarray(b))
+
     for n in (1, 3, 7, 15):
         for _ in range(20):
             S = _spd(rng, 15)[:n, :n]
