@@ -111,9 +111,16 @@ def test_preintegrated_sigma_points_follow_the_mechanization():
     np.testing.assert_array_equal(out[:, 9:], D[:, 9:])
 
 
+@pytest.fixture(scope="module")
+def full_ukf(short_scenario):
+    """The full UKF's run of the short scenario with its whole covariance, the yardstick of each prediction
+    (read only)."""
+    return scenarios.run(short_scenario, "ukf", full_cov=True)
+
+
 @pytest.mark.parametrize("prediction", list(reduced.PREDICTIONS))
-def test_reduced_ukf_runs_like_the_ukf(short_scenario, prediction):
-    u = scenarios.run(short_scenario, "ukf", full_cov=True)
+def test_reduced_ukf_runs_like_the_ukf(short_scenario, full_ukf, prediction):
+    u = full_ukf
     r = scenarios.run(short_scenario, "ukf-reduced", full_cov=True, filter_options={"prediction": prediction})
     assert r.estimates.updates == u.estimates.updates
     assert r.estimates.nis.shape == u.estimates.nis.shape
