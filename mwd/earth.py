@@ -24,7 +24,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba.extending import register_jitable
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic, overload, register_jitable
 
 #: semi-major axis a (m), TR8350.2 table 3.1
 A = 6378137.0
@@ -48,6 +50,35 @@ K_SOMIGLIANA = 0.00193185265241
 M_RATIO = OMEGA_IE**2 * A**2 * B / GM
 
 
+def sqrt(x):
+    """Square root of a float or array, correctly rounded as IEEE 754 requires: ``np.sqrt``.
+
+    Compiled for a float64 it is LLVM's ``llvm.sqrt`` intrinsic, the same
+    correctly rounded root as the C library's ``sqrt`` that numba calls for
+    ``np.sqrt`` and ``math.sqrt``, without that call's ``errno`` side
+    effect: LLVM can then vectorise a loop over states that takes roots (the
+    sigma-point kernel :func:`mwd._kernels.strapdown.propagate_sigma`).
+    """
+    return np.sqrt(x)
+
+
+@intrinsic
+def _llvm_sqrt(typingctx, x):
+    """``llvm.sqrt.f64`` of a float64."""
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.DoubleType(), [ir.DoubleType()]),
+                                            "llvm.sqrt.f64")
+        return builder.call(fn, args)
+    return types.float64(types.float64), codegen
+
+
+@overload(sqrt)
+def _sqrt_compiled(x):
+    if isinstance(x, types.Float) and x.bitwidth == 64:
+        return lambda x: _llvm_sqrt(x)
+    return lambda x: np.sqrt(x)
+
+
 @register_jitable(inline="always")
 def radii_of_curvature(lat):
     """Meridian and prime-vertical radii of curvature.
@@ -67,7 +98,7 @@ def radii_of_curvature(lat):
         this function (:func:`mwd._kernels.earth.radii`).
     """
     w = 1.0 - E2 * np.sin(lat) ** 2
-    return A * (1.0 - E2) / (w * np.sqrt(w)), A / np.sqrt(w)
+    return A * (1.0 - E2) / (w * sqrt(w)), A / sqrt(w)
 
 
 @register_jitable(inline="always")
@@ -95,7 +126,7 @@ def normal_gravity(lat, h=0.0):
         (:func:`mwd._kernels.earth.gravity`).
     """
     s2 = np.sin(lat) ** 2
-    gamma = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
+    gamma = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / sqrt(1.0 - E2 * s2)
     return gamma * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / (A * A))
 
 

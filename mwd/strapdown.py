@@ -18,7 +18,9 @@ start of the step:
 The kernels are compiled with numba and run either one trajectory with its
 history (:func:`mechanize`) or a batch of states - e.g. the 31 sigma points
 of a 15-state UKF - over a block of samples, keeping only the final states
-(:func:`propagate_batch`).
+(:func:`propagate_batch`); a batch of several states runs with the states
+side by side in the CPU's vector registers, each with the same operations
+and so the same bits as alone.
 """
 
 from __future__ import annotations
@@ -125,10 +127,15 @@ def propagate_batch(q, v, pos, prev_dtheta, prev_dv, dtheta, dv, dt, gyro_bias=N
     bg = np.zeros((m, 3)) if gyro_bias is None else np.ascontiguousarray(gyro_bias, dtype=float)
     ba = np.zeros((m, 3)) if accel_bias is None else np.ascontiguousarray(accel_bias, dtype=float)
     # one state (the EKF) runs on one thread: starting threads costs more than the work. Sigma-point
-    # batches use both cores; on a machine loaded by other processes that start-up cost grows a lot
-    # (5-12 ms per call measured): they run serially while the load average says the cores are taken
-    kernel = (_kernels.propagate_batch if m > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and cores_free()
-              else _kernels.propagate_batch_serial)
+    # batches run with the states in vector lanes (the same bits, a third of the time or less), their chunks
+    # of LANES states on both cores; on a machine loaded by other processes the threads' start-up cost grows a
+    # lot (5-12 ms per call measured): they run on one thread while the load average says the cores are taken
+    if m == 1:
+        kernel = _kernels.propagate_batch_serial
+    elif m > _kernels.LANES and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and cores_free():
+        kernel = _kernels.propagate_sigma_parallel
+    else:
+        kernel = _kernels.propagate_sigma
     kernel(q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
 
 

@@ -318,7 +318,8 @@ def test_mechanize_against_a_numpy_mechanization(rng):
     assert Q7.shape == (n // 7 + 1, 4) and np.all(P7[:, 2][1:] == 123.0)
 
 
-@pytest.mark.parametrize("kernel", [kstrap.propagate_batch, kstrap.propagate_batch_serial])
+@pytest.mark.parametrize("kernel", [kstrap.propagate_batch, kstrap.propagate_batch_serial, kstrap.propagate_sigma,
+                                    kstrap.propagate_sigma_parallel])
 def test_batch_propagation_against_the_numpy_mechanization(rng, kernel):
     K, m = 60, 5
     q0, v0, p0, dtheta, dv, dt = _random_run(rng, K)
@@ -340,6 +341,43 @@ def test_batch_propagation_against_the_numpy_mechanization(rng, kernel):
         np.testing.assert_allclose(v[i], vi, rtol=0, atol=1e-12)
         np.testing.assert_allclose(pos[i, :2], pi[:2], rtol=0, atol=1e-15)
         np.testing.assert_allclose(pdth[i], pth, rtol=0, atol=0)  # the last corrected increments are kept
+
+
+def _sigma_batch(rng, m, K, dt=0.01):
+    """A batch of ``m`` states near 51 deg N, each with its own biases, over ``K`` samples of a string that
+    turns at 10 deg/s for the first half and stands still for the second (body rates below the
+    rotation-vector series threshold of 1e-4 rad a step there), the accelerometers reading about 1 g."""
+    q = rng.normal(size=(m, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(0, 0.05, (m, 3))
+    pos = np.column_stack([np.radians(51.2) + rng.normal(0, 1e-6, m), np.radians(-114.0) + rng.normal(0, 1e-6, m),
+                           1000.0 + rng.normal(0, 1.0, m)])
+    pdth, pdv = rng.normal(0, 1e-4, (m, 3)), rng.normal(0, 1e-3, (m, 3))
+    bg, ba = rng.normal(0, 1e-5, (m, 3)), rng.normal(0, 1e-3, (m, 3))
+    dtheta = rng.normal(0, 1e-7, (K, 3))
+    dtheta[: K // 2, 2] += np.radians(10.0) * dt
+    dv = rng.normal(0, 1e-4, (K, 3)) + [0.0, 0.0, 9.81 * dt]
+    return (q, v, pos, pdth, pdv), dtheta, dv, dt, bg, ba
+
+
+@pytest.mark.parametrize("m", [1, 3, 8, 9, 31])
+@pytest.mark.parametrize("kernel", [kstrap.propagate_sigma, kstrap.propagate_sigma_parallel])
+def test_sigma_kernels_give_the_bits_of_the_per_state_kernel(rng, m, kernel):
+    """The states-in-vector-lanes kernels against propagate_batch_serial, bit for bit: batches of odd and even
+    sizes (a chunk part-filled), different biases per state, a turning string (sine and cosine of the half
+    angle) and a stationary stretch (the series), both in a block that changes over, and 2 s steps, whose
+    Earth-rate rotation (1.5e-4 rad) takes the sine and cosine too."""
+    state, dtheta, dv, dt, bg, ba = _sigma_batch(rng, m, 200)
+    for lo, hi, step in ((0, 100, dt), (100, 200, dt), (50, 150, dt), (100, 110, 2.0)):
+        ref = [x.copy() for x in state]
+        new = [x.copy() for x in state]
+        kstrap.propagate_batch_serial(*ref, dtheta[lo:hi], dv[lo:hi], step, bg, ba)
+        kernel(*new, dtheta[lo:hi], dv[lo:hi], step, bg, ba)
+        for a, b in zip(ref, new):
+            np.testing.assert_array_equal(b, a)
+    # the series threshold was crossed both ways in the blocks: turning steps above it, standing ones below
+    assert np.radians(10.0) * dt > 1e-4 > np.abs(dtheta[100:]).max() * np.sqrt(3) + np.abs(bg).max() * dt * 2
+    assert earth.OMEGA_IE * 2.0 > 1e-4
 
 
 def test_inverse_mechanization_steps_back_to_the_reference(case1_reference):

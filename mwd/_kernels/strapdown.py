@@ -3,7 +3,11 @@
 :func:`mech_step` is one step in place; :func:`mechanize` runs one
 trajectory and keeps its history; :func:`propagate_batch` and
 :func:`propagate_batch_serial` run a batch of states (e.g. the sigma points
-of the UKF) over a block of samples and keep only the final states. The
+of the UKF) over a block of samples and keep only the final states, one
+state after the other; :func:`propagate_sigma` and
+:func:`propagate_sigma_parallel` do the same with the states side by side
+in the CPU's vector registers (the same operations on each state, so the
+same bits, in a third of the time or less). The
 Earth model is that of :mod:`mwd.earth`, compiled from its source
 (:mod:`mwd._kernels.earth`).
 """
@@ -13,7 +17,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .attitude import dcm, q_rotvec, qmul
+from ..earth import sqrt
+from .attitude import _dcm_entries, _quat_product, dcm, q_rotvec, qmul
 from .earth import earth_rate, gravity, radii, transport_rate
 
 
@@ -176,3 +181,163 @@ def propagate_batch_serial(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
     threads costs more than the work."""
     for i in range(q.shape[0]):
         _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Sigma points, several states at once: the states of a chunk of LANES lie side by side in memory (structure
+# of arrays) and the innermost loop runs over them, one sample at a time, so that LLVM's loop vectorizer
+# carries out each state's arithmetic in AVX2 vector registers (4 doubles). Each state gets the IEEE
+# operations of mech_step, in mech_step's order: the bits are those of propagate_batch_serial
+# (tests/test_kernels.py checks it bit for bit). No fast-math, no FMA contraction (numba asks for neither).
+
+#: states per chunk: the trip count of the vector loop over states (two AVX2 vectors)
+LANES = 8
+#: rows of a chunk (one row of LANES doubles each): q (4), v (3), lat/lon/h (3), the previous corrected
+#: increments (3 + 3) and the biases (3 + 3)
+_ROWS = 22
+
+
+@njit(cache=True, inline="always")
+def _rotvec_quat(x, y, z):
+    """:func:`mwd._kernels.attitude.q_rotvec` of one state as a tuple ``(w, x, y, z)``, without its branch.
+
+    The series and the sine and cosine are both computed and one is chosen by
+    ``a < 1e-4``: the values of q_rotvec's branch. Where the series is chosen
+    the sine and cosine are taken of 0 instead of the half angle, which the C
+    library returns at once (their result is not used).
+    """
+    a = sqrt(x * x + y * y + z * z)
+    small = a < 1e-4
+    k = 0.5 - a * a / 48.0
+    c = 1.0 - a * a / 8.0 + a ** 4 / 384.0
+    half = 0.0 if small else 0.5 * a
+    kt = math.sin(half) / a
+    ct = math.cos(half)
+    k = k if small else kt
+    c = c if small else ct
+    return c, k * x, k * y, k * z
+
+
+# error_model="numpy" drops numba's division-by-zero checks, which would keep the loop from vectorising (the
+# side of the rotation vector's formula that is not chosen divides by a zero angle)
+@njit(cache=True, error_model="numpy")
+def _lane_steps(S, dtheta, dv, dt):
+    """:func:`mech_step` over the samples of ``dtheta``/``dv`` (K, 3) for the LANES states of chunk ``S``.
+
+    ``S`` (_ROWS * LANES,) in place; the biases removed as in :func:`_propagate_state`.
+    """
+    L = LANES
+    for kk in range(dtheta.shape[0]):
+        d0, d1, d2 = dtheta[kk, 0], dtheta[kk, 1], dtheta[kk, 2]
+        e0, e1, e2 = dv[kk, 0], dv[kk, 1], dv[kk, 2]
+        for i in range(L):
+            qw, qx, qy, qz = S[i], S[L + i], S[2 * L + i], S[3 * L + i]
+            ve0, vn0, vu0 = S[4 * L + i], S[5 * L + i], S[6 * L + i]
+            lat, lon, h = S[7 * L + i], S[8 * L + i], S[9 * L + i]
+            pt0, pt1, pt2 = S[10 * L + i], S[11 * L + i], S[12 * L + i]
+            pv0, pv1, pv2 = S[13 * L + i], S[14 * L + i], S[15 * L + i]
+            t0 = d0 - S[16 * L + i] * dt
+            t1 = d1 - S[17 * L + i] * dt
+            t2 = d2 - S[18 * L + i] * dt
+            u0 = e0 - S[19 * L + i] * dt
+            u1 = e1 - S[20 * L + i] * dt
+            u2 = e2 - S[21 * L + i] * dt
+            # from here on mech_step's operations, array entries as scalars
+            sl, cl = math.sin(lat), math.cos(lat)
+            R = radii(lat)
+            RM, RN = R[0], R[1]
+            wr = earth_rate(lat)
+            tr = transport_rate(lat, h, ve0, vn0)
+            wie0, wie1, wie2 = 0.0, wr[0], wr[1]
+            wen0, wen1, wen2 = tr[0], tr[1], tr[2]
+            z0 = (wie0 + wen0) * dt
+            z1 = (wie1 + wen1) * dt
+            z2 = (wie2 + wen2) * dt
+            C = _dcm_entries(qw, qx, qy, qz)
+            s0 = u0 + 0.5 * (t1 * u2 - t2 * u1) + (pt1 * u2 - pt2 * u1 + pv1 * t2 - pv2 * t1) / 12.0
+            s1 = u1 + 0.5 * (t2 * u0 - t0 * u2) + (pt2 * u0 - pt0 * u2 + pv2 * t0 - pv0 * t2) / 12.0
+            s2 = u2 + 0.5 * (t0 * u1 - t1 * u0) + (pt0 * u1 - pt1 * u0 + pv0 * t1 - pv1 * t0) / 12.0
+            cn0 = C[0] * u0 + C[1] * u1 + C[2] * u2
+            cn1 = C[3] * u0 + C[4] * u1 + C[5] * u2
+            cn2 = C[6] * u0 + C[7] * u1 + C[8] * u2
+            f0 = C[0] * s0 + C[1] * s1 + C[2] * s2 - 0.5 * (z1 * cn2 - z2 * cn1)
+            f1 = C[3] * s0 + C[4] * s1 + C[5] * s2 - 0.5 * (z2 * cn0 - z0 * cn2)
+            f2 = C[6] * s0 + C[7] * s1 + C[8] * s2 - 0.5 * (z0 * cn1 - z1 * cn0)
+            w0, w1, w2 = 2 * wie0 + wen0, 2 * wie1 + wen1, 2 * wie2 + wen2
+            g = gravity(lat, h)
+            v0 = ve0 + f0 - (w1 * vu0 - w2 * vn0) * dt
+            v1 = vn0 + f1 - (w2 * ve0 - w0 * vu0) * dt
+            v2 = vu0 + f2 - (w0 * vn0 - w1 * ve0) * dt - g * dt
+            p0 = t0 + (pt1 * t2 - pt2 * t1) / 12.0
+            p1 = t1 + (pt2 * t0 - pt0 * t2) / 12.0
+            p2 = t2 + (pt0 * t1 - pt1 * t0) / 12.0
+            qa = _rotvec_quat(p0, p1, p2)
+            qb = _quat_product(qw, qx, qy, qz, qa[0], qa[1], qa[2], qa[3])
+            qc = _rotvec_quat(-z0, -z1, -z2)
+            qn = _quat_product(qc[0], qc[1], qc[2], qc[3], qb[0], qb[1], qb[2], qb[3])
+            n = sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3])
+            S[i] = qn[0] / n
+            S[L + i] = qn[1] / n
+            S[2 * L + i] = qn[2] / n
+            S[3 * L + i] = qn[3] / n
+            S[4 * L + i] = v0
+            S[5 * L + i] = v1
+            S[6 * L + i] = v2
+            me, mn, mu = 0.5 * (ve0 + v0), 0.5 * (vn0 + v1), 0.5 * (vu0 + v2)
+            h_mid = h + 0.5 * mu * dt
+            dlat = mn * dt / (RM + h_mid)
+            cl_mid = cl - 0.5 * sl * dlat
+            S[7 * L + i] = lat + dlat
+            S[8 * L + i] = lon + me * dt / ((RN + h_mid) * cl_mid)
+            S[9 * L + i] = h + mu * dt
+            S[10 * L + i] = t0
+            S[11 * L + i] = t1
+            S[12 * L + i] = t2
+            S[13 * L + i] = u0
+            S[14 * L + i] = u1
+            S[15 * L + i] = u2
+
+
+@njit(cache=True)
+def _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
+    """Propagate chunk ``c`` (states ``c * LANES`` on) of a batch in place: copied into the rows of ``S``,
+    propagated by :func:`_lane_steps` and copied back."""
+    m = q.shape[0]
+    lo = c * LANES
+    S = np.empty(_ROWS * LANES)
+    for j in range(LANES):
+        i = min(lo + j, m - 1)  # lanes past the last state repeat it
+        for a in range(4):
+            S[a * LANES + j] = q[i, a]
+        for a in range(3):
+            S[(4 + a) * LANES + j] = v[i, a]
+            S[(7 + a) * LANES + j] = pos[i, a]
+            S[(10 + a) * LANES + j] = pdth[i, a]
+            S[(13 + a) * LANES + j] = pdv[i, a]
+            S[(16 + a) * LANES + j] = bg[i, a]
+            S[(19 + a) * LANES + j] = ba[i, a]
+    _lane_steps(S, dtheta, dv, dt)
+    for j in range(min(LANES, m - lo)):
+        i = lo + j
+        for a in range(4):
+            q[i, a] = S[a * LANES + j]
+        for a in range(3):
+            v[i, a] = S[(4 + a) * LANES + j]
+            pos[i, a] = S[(7 + a) * LANES + j]
+            pdth[i, a] = S[(10 + a) * LANES + j]
+            pdv[i, a] = S[(13 + a) * LANES + j]
+
+
+@njit(cache=True)
+def propagate_sigma(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
+    """:func:`propagate_batch_serial` with the states in vector lanes: the same bits, several times faster
+    for batches of several states (the UKF's sigma points)."""
+    for c in range((q.shape[0] + LANES - 1) // LANES):
+        _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
+
+
+@njit(cache=True, parallel=True)
+def propagate_sigma_parallel(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
+    """:func:`propagate_sigma` with the chunks of LANES states shared among numba's threads."""
+    for c in prange((q.shape[0] + LANES - 1) // LANES):
+        _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
