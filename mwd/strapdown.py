@@ -25,11 +25,13 @@ and so the same bits as alone.
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import os
 import time
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from . import attitude, earth
@@ -128,15 +130,31 @@ def propagate_batch(q, v, pos, prev_dtheta, prev_dv, dtheta, dv, dt, gyro_bias=N
     ba = np.zeros((m, 3)) if accel_bias is None else np.ascontiguousarray(accel_bias, dtype=float)
     # one state (the EKF) runs on one thread: starting threads costs more than the work. Sigma-point
     # batches run with the states in vector lanes (the same bits, a third of the time or less), their chunks
-    # of LANES states on both cores; on a machine loaded by other processes the threads' start-up cost grows a
-    # lot (5-12 ms per call measured): they run on one thread while the load average says the cores are taken
+    # of LANES states on both cores when numba may use two threads; on a machine loaded by other processes a
+    # thread's hand-over grows a lot (5-12 ms per call measured with numba's threads): they run on one
+    # thread while the load average says the cores are taken
+    args = (q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
     if m == 1:
-        kernel = _kernels.propagate_batch_serial
-    elif m > _kernels.LANES and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and cores_free():
-        kernel = _kernels.propagate_sigma_parallel
+        _kernels.propagate_batch_serial(*args)
+        return
+    chunks = -(-m // _kernels.LANES)
+    if chunks > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and numba.get_num_threads() > 1 and cores_free():
+        half = chunks // 2  # the first chunks on a second thread (the kernel releases the GIL), the rest here
+        other = _second_thread().submit(_kernels.propagate_sigma, *args, 0, half)
+        _kernels.propagate_sigma(*args, half, chunks)
+        other.result()
     else:
-        kernel = _kernels.propagate_sigma
-    kernel(q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
+        _kernels.propagate_sigma(*args, 0, chunks)
+
+
+_pool = []
+
+
+def _second_thread():
+    """The one worker thread of :func:`propagate_batch`, started on first use."""
+    if not _pool:
+        _pool.append(concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="mwd-sigma"))
+    return _pool[0]
 
 
 def free_inertial_from_reference(ref: Reference, imu: IMUData, start: int = 0, stop: int | None = None,

@@ -318,8 +318,12 @@ def test_mechanize_against_a_numpy_mechanization(rng):
     assert Q7.shape == (n // 7 + 1, 4) and np.all(P7[:, 2][1:] == 123.0)
 
 
-@pytest.mark.parametrize("kernel", [kstrap.propagate_batch, kstrap.propagate_batch_serial, kstrap.propagate_sigma,
-                                    kstrap.propagate_sigma_parallel])
+def _sigma_all_chunks(q, *args):
+    """kstrap.propagate_sigma over every chunk of the batch."""
+    kstrap.propagate_sigma(q, *args, 0, -(-q.shape[0] // kstrap.LANES))
+
+
+@pytest.mark.parametrize("kernel", [kstrap.propagate_batch, kstrap.propagate_batch_serial, _sigma_all_chunks])
 def test_batch_propagation_against_the_numpy_mechanization(rng, kernel):
     K, m = 60, 5
     q0, v0, p0, dtheta, dv, dt = _random_run(rng, K)
@@ -361,9 +365,8 @@ def _sigma_batch(rng, m, K, dt=0.01):
 
 
 @pytest.mark.parametrize("m", [1, 3, 8, 9, 31])
-@pytest.mark.parametrize("kernel", [kstrap.propagate_sigma, kstrap.propagate_sigma_parallel])
-def test_sigma_kernels_give_the_bits_of_the_per_state_kernel(rng, m, kernel):
-    """The states-in-vector-lanes kernels against propagate_batch_serial, bit for bit: batches of odd and even
+def test_sigma_kernel_gives_the_bits_of_the_per_state_kernel(rng, m):
+    """The states-in-vector-lanes kernel against propagate_batch_serial, bit for bit: batches of odd and even
     sizes (a chunk part-filled), different biases per state, a turning string (sine and cosine of the half
     angle) and a stationary stretch (the series), both in a block that changes over, and 2 s steps, whose
     Earth-rate rotation (1.5e-4 rad) takes the sine and cosine too."""
@@ -372,7 +375,7 @@ def test_sigma_kernels_give_the_bits_of_the_per_state_kernel(rng, m, kernel):
         ref = [x.copy() for x in state]
         new = [x.copy() for x in state]
         kstrap.propagate_batch_serial(*ref, dtheta[lo:hi], dv[lo:hi], step, bg, ba)
-        kernel(*new, dtheta[lo:hi], dv[lo:hi], step, bg, ba)
+        _sigma_all_chunks(*new, dtheta[lo:hi], dv[lo:hi], step, bg, ba)
         for a, b in zip(ref, new):
             np.testing.assert_array_equal(b, a)
     # the series threshold was crossed both ways in the blocks: turning steps above it, standing ones below

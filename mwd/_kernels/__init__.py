@@ -63,9 +63,9 @@ def cache_is_cold(filter_name: str | None = None) -> bool:
     """Whether the kernels a simulation runs have no compiled copy in numba's cache yet.
 
     True when any of the kernels every run calls (the reference trajectory,
-    the sensor errors, the serial propagation that every filter runs) or the
-    loop of the filter ``filter_name`` (``"ekf"``: the compiled EKF loop;
-    ``"ukf"``: its sigma points and their propagation; ``"ukf-reduced"``: the reduced UKF's loop;
+    the sensor errors) or the loop of the filter ``filter_name`` (``"ekf"``:
+    the compiled EKF loop and its one-state propagation; ``"ukf"``: its sigma
+    points and their propagation; ``"ukf-reduced"``: the reduced UKF's loop and its one-state propagation;
     ``"mwd-stations"``: none; None: all three; ``"trajectory"``: the reference and the inverse
     mechanization alone) has no cache index file where
     numba would look for it (``__pycache__`` beside the source, or
@@ -79,9 +79,10 @@ def cache_is_cold(filter_name: str | None = None) -> bool:
         if filter_name == "trajectory":  # the command that generates the error-free data only
             kernels = (kinematics.reference_kernel, imu.inverse_mechanization)
         else:
-            loops = {"ekf": (_ekf.ekf_run,), "ukf": (filters.sigma_points, strapdown.propagate_sigma),
-                     "ukf-reduced": (reduced.reduced_run,), "mwd-stations": ()}
-            kernels = (kinematics.reference_kernel, sensors.triad_compose, strapdown.propagate_batch_serial,
+            one = strapdown.propagate_batch_serial  # the one-state propagation inside the EKF's and reduced UKF's
+            loops = {"ekf": (_ekf.ekf_run, one), "ukf": (filters.sigma_points, strapdown.propagate_sigma),
+                     "ukf-reduced": (reduced.reduced_run, one), "mwd-stations": ()}
+            kernels = (kinematics.reference_kernel, sensors.triad_compose,
                        *(sum(loops.values(), ()) if filter_name is None else loops.get(filter_name, ())))
         return not all(Path(k._cache._cache_file._index_path).is_file() for k in kernels)
     except (AttributeError, OSError):  # another numba's internals: say nothing rather than something wrong

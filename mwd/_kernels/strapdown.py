@@ -4,10 +4,9 @@
 trajectory and keeps its history; :func:`propagate_batch` and
 :func:`propagate_batch_serial` run a batch of states (e.g. the sigma points
 of the UKF) over a block of samples and keep only the final states, one
-state after the other; :func:`propagate_sigma` and
-:func:`propagate_sigma_parallel` do the same with the states side by side
-in the CPU's vector registers (the same operations on each state, so the
-same bits, in a third of the time or less). The
+state after the other; :func:`propagate_sigma` does the same with the
+states side by side in the CPU's vector registers (the same operations on
+each state, so the same bits, in a third of the time or less). The
 Earth model is that of :mod:`mwd.earth`, compiled from its source
 (:mod:`mwd._kernels.earth`).
 """
@@ -328,16 +327,11 @@ def _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
             pdv[i, a] = S[(13 + a) * LANES + j]
 
 
-@njit(cache=True)
-def propagate_sigma(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
-    """:func:`propagate_batch_serial` with the states in vector lanes: the same bits, several times faster
-    for batches of several states (the UKF's sigma points)."""
-    for c in range((q.shape[0] + LANES - 1) // LANES):
-        _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
-
-
-@njit(cache=True, parallel=True)
-def propagate_sigma_parallel(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
-    """:func:`propagate_sigma` with the chunks of LANES states shared among numba's threads."""
-    for c in prange((q.shape[0] + LANES - 1) // LANES):
+@njit(cache=True, nogil=True)
+def propagate_sigma(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba, first, stop):
+    """:func:`propagate_batch_serial` for the chunks ``first..stop-1`` of LANES states with the states in
+    vector lanes: the same bits, about a third of the time for batches of several states (the UKF's sigma
+    points). Chunks ``0..ceil(m / LANES)-1`` cover the batch; ``nogil``: disjoint chunks may run on two
+    threads at once."""
+    for c in range(first, stop):
         _sigma_chunk(c, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
