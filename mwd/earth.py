@@ -24,8 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from llvmlite import ir
-from numba.core import cgutils, types
+from numba.core import types
 from numba.extending import intrinsic, overload, register_jitable
 
 #: semi-major axis a (m), TR8350.2 table 3.1
@@ -66,9 +65,7 @@ def sqrt(x):
 def _llvm_sqrt(typingctx, x):
     """``llvm.sqrt.f64`` of a float64."""
     def codegen(context, builder, signature, args):
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.DoubleType(), [ir.DoubleType()]),
-                                            "llvm.sqrt.f64")
-        return builder.call(fn, args)
+        return builder.call(builder.module.declare_intrinsic("llvm.sqrt", [args[0].type]), args)
     return types.float64(types.float64), codegen
 
 
