@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..earth import sqrt
-from .attitude import _dcm_entries, _quat_product, dcm, q_rotvec, qmul
+from .attitude import _dcm_entries, _quat_product
 from .earth import earth_rate, gravity, radii, transport_rate
 
 
@@ -35,68 +35,96 @@ def solve_I_plus_skew(w0, w1, w2, b0, b1, b2, out):
 
 
 @njit(cache=True, inline="always")
-def mech_step(q, v, pos, dth, dv, pdth, pdv, dt, wie, wen, qa, qb, C):
-    """One step of the local-level (ENU) mechanization, in place on ``q`` (4,), ``v`` (3,), ``pos`` (lat, lon, h).
+def _rotvec_quat(x, y, z):
+    """:func:`mwd._kernels.attitude.q_rotvec` of one rotation vector as a tuple ``(w, x, y, z)``, without
+    its branch: the series and the sine and cosine are both computed and one is chosen by ``a < 1e-4``
+    (the values of q_rotvec's branch), so that a loop over states vectorises. Where the series is chosen
+    the sine and cosine are taken of 0 and divided by 1 (their result is not used)."""
+    a = sqrt(x * x + y * y + z * z)
+    small = a < 1e-4
+    k = 0.5 - a * a / 48.0
+    c = 1.0 - a * a / 8.0 + a ** 4 / 384.0
+    half = 0.0 if small else 0.5 * a
+    kt = math.sin(half) / (1.0 if small else a)
+    ct = math.cos(half)
+    k = k if small else kt
+    c = c if small else ct
+    return c, k * x, k * y, k * z
 
-    ``dth``, ``dv``: this step's body increments (rad, m/s); ``pdth``,
-    ``pdv``: the previous step's (for the coning and sculling terms).
-    ``wie``, ``wen`` (3,), ``qa``, ``qb`` (4,), ``C`` (3, 3): scratch arrays. Earth model:
-    :func:`mwd.earth.radii_of_curvature`, :func:`mwd.earth.earth_rate_components`,
-    :func:`mwd.earth.transport_rate_components` and :func:`mwd.earth.normal_gravity`, compiled.
+
+@njit(cache=True, inline="always")
+def step_values(qw, qx, qy, qz, ve0, vn0, vu0, lat, lon, h, t0, t1, t2, u0, u1, u2, pt0, pt1, pt2, pv0, pv1,
+                pv2, dt):
+    """One step of the local-level (ENU) mechanization on scalars: the module's equations, written once.
+
+    ``(qw, qx, qy, qz)`` the body-to-ENU quaternion, ``(ve0, vn0, vu0)`` the ENU velocity (m/s), ``lat``,
+    ``lon`` (rad), ``h`` (m) at the start of the step; ``t``, ``u`` this step's body increments (rad, m/s),
+    ``pt``, ``pv`` the previous step's (for the coning and sculling terms). Returns the 10 new values
+    ``(qw, qx, qy, qz, ve, vn, vu, lat, lon, h)``. Earth model: :func:`mwd.earth.radii_of_curvature`,
+    :func:`mwd.earth.earth_rate_components`, :func:`mwd.earth.transport_rate_components` and
+    :func:`mwd.earth.normal_gravity`, compiled.
     """
-    lat, h = pos[0], pos[2]
     sl, cl = math.sin(lat), math.cos(lat)
     R = radii(lat)
     RM, RN = R[0], R[1]
     # Earth rate and transport rate at the start of the step (eqs. 3.18-3.19)
     wr = earth_rate(lat)
-    tr = transport_rate(lat, h, v[0], v[1])
+    tr = transport_rate(lat, h, ve0, vn0)
     wie0, wie1, wie2 = 0.0, wr[0], wr[1]
     wen0, wen1, wen2 = tr[0], tr[1], tr[2]
     z0 = (wie0 + wen0) * dt
     z1 = (wie1 + wen1) * dt
     z2 = (wie2 + wen2) * dt
-    dcm(q, C)
+    C = _dcm_entries(qw, qx, qy, qz)
     # velocity: sculling (Savage 1998 two-sample form) and rotation compensation
-    s0 = dv[0] + 0.5 * (dth[1] * dv[2] - dth[2] * dv[1]) + (pdth[1] * dv[2] - pdth[2] * dv[1]
-                                                          + pdv[1] * dth[2] - pdv[2] * dth[1]) / 12.0
-    s1 = dv[1] + 0.5 * (dth[2] * dv[0] - dth[0] * dv[2]) + (pdth[2] * dv[0] - pdth[0] * dv[2]
-                                                          + pdv[2] * dth[0] - pdv[0] * dth[2]) / 12.0
-    s2 = dv[2] + 0.5 * (dth[0] * dv[1] - dth[1] * dv[0]) + (pdth[0] * dv[1] - pdth[1] * dv[0]
-                                                          + pdv[0] * dth[1] - pdv[1] * dth[0]) / 12.0
-    cn0 = C[0, 0] * dv[0] + C[0, 1] * dv[1] + C[0, 2] * dv[2]
-    cn1 = C[1, 0] * dv[0] + C[1, 1] * dv[1] + C[1, 2] * dv[2]
-    cn2 = C[2, 0] * dv[0] + C[2, 1] * dv[1] + C[2, 2] * dv[2]
-    f0 = C[0, 0] * s0 + C[0, 1] * s1 + C[0, 2] * s2 - 0.5 * (z1 * cn2 - z2 * cn1)
-    f1 = C[1, 0] * s0 + C[1, 1] * s1 + C[1, 2] * s2 - 0.5 * (z2 * cn0 - z0 * cn2)
-    f2 = C[2, 0] * s0 + C[2, 1] * s1 + C[2, 2] * s2 - 0.5 * (z0 * cn1 - z1 * cn0)
+    s0 = u0 + 0.5 * (t1 * u2 - t2 * u1) + (pt1 * u2 - pt2 * u1 + pv1 * t2 - pv2 * t1) / 12.0
+    s1 = u1 + 0.5 * (t2 * u0 - t0 * u2) + (pt2 * u0 - pt0 * u2 + pv2 * t0 - pv0 * t2) / 12.0
+    s2 = u2 + 0.5 * (t0 * u1 - t1 * u0) + (pt0 * u1 - pt1 * u0 + pv0 * t1 - pv1 * t0) / 12.0
+    cn0 = C[0] * u0 + C[1] * u1 + C[2] * u2
+    cn1 = C[3] * u0 + C[4] * u1 + C[5] * u2
+    cn2 = C[6] * u0 + C[7] * u1 + C[8] * u2
+    f0 = C[0] * s0 + C[1] * s1 + C[2] * s2 - 0.5 * (z1 * cn2 - z2 * cn1)
+    f1 = C[3] * s0 + C[4] * s1 + C[5] * s2 - 0.5 * (z2 * cn0 - z0 * cn2)
+    f2 = C[6] * s0 + C[7] * s1 + C[8] * s2 - 0.5 * (z0 * cn1 - z1 * cn0)
     # Coriolis and WGS-84 normal gravity at the start of the step
     w0, w1, w2 = 2 * wie0 + wen0, 2 * wie1 + wen1, 2 * wie2 + wen2
     g = gravity(lat, h)
-    ve0, vn0, vu0 = v[0], v[1], v[2]
-    v[0] = ve0 + f0 - (w1 * vu0 - w2 * vn0) * dt
-    v[1] = vn0 + f1 - (w2 * ve0 - w0 * vu0) * dt
-    v[2] = vu0 + f2 - (w0 * vn0 - w1 * ve0) * dt - g * dt
+    v0 = ve0 + f0 - (w1 * vu0 - w2 * vn0) * dt
+    v1 = vn0 + f1 - (w2 * ve0 - w0 * vu0) * dt
+    v2 = vu0 + f2 - (w0 * vn0 - w1 * ve0) * dt - g * dt
     # attitude: q_k = q(-zeta) * q_{k-1} * q(phi), phi with the coning correction
-    p0 = dth[0] + (pdth[1] * dth[2] - pdth[2] * dth[1]) / 12.0
-    p1 = dth[1] + (pdth[2] * dth[0] - pdth[0] * dth[2]) / 12.0
-    p2 = dth[2] + (pdth[0] * dth[1] - pdth[1] * dth[0]) / 12.0
-    q_rotvec(p0, p1, p2, qa)
-    qmul(q, qa, qb)
-    q_rotvec(-z0, -z1, -z2, qa)
-    qmul(qa, qb, q)
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    for a in range(4):
-        q[a] /= n
+    p0 = t0 + (pt1 * t2 - pt2 * t1) / 12.0
+    p1 = t1 + (pt2 * t0 - pt0 * t2) / 12.0
+    p2 = t2 + (pt0 * t1 - pt1 * t0) / 12.0
+    qa = _rotvec_quat(p0, p1, p2)
+    qb = _quat_product(qw, qx, qy, qz, qa[0], qa[1], qa[2], qa[3])
+    qc = _rotvec_quat(-z0, -z1, -z2)
+    qn = _quat_product(qc[0], qc[1], qc[2], qc[3], qb[0], qb[1], qb[2], qb[3])
+    n = sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3])
     # position: trapezoidal velocity; radii at the start (they change by ~1e-16
     # per step), cos(lat) and height at the mid-point
-    me, mn, mu = 0.5 * (ve0 + v[0]), 0.5 * (vn0 + v[1]), 0.5 * (vu0 + v[2])
+    me, mn, mu = 0.5 * (ve0 + v0), 0.5 * (vn0 + v1), 0.5 * (vu0 + v2)
     h_mid = h + 0.5 * mu * dt
     dlat = mn * dt / (RM + h_mid)
     cl_mid = cl - 0.5 * sl * dlat
-    pos[0] = lat + dlat
-    pos[1] = pos[1] + me * dt / ((RN + h_mid) * cl_mid)
-    pos[2] = h + mu * dt
+    return (qn[0] / n, qn[1] / n, qn[2] / n, qn[3] / n, v0, v1, v2, lat + dlat,
+            lon + me * dt / ((RN + h_mid) * cl_mid), h + mu * dt)
+
+
+@njit(cache=True, inline="always")
+def mech_step(q, v, pos, dth, dv, pdth, pdv, dt, wie, wen, qa, qb, C):
+    """One step of the local-level (ENU) mechanization (:func:`step_values`), in place on ``q`` (4,), ``v``
+    (3,), ``pos`` (lat, lon, h).
+
+    ``dth``, ``dv``: this step's body increments (rad, m/s); ``pdth``,
+    ``pdv``: the previous step's (for the coning and sculling terms).
+    ``wie``, ``wen`` (3,), ``qa``, ``qb`` (4,), ``C`` (3, 3): scratch arrays the callers keep (unused).
+    """
+    r = step_values(q[0], q[1], q[2], q[3], v[0], v[1], v[2], pos[0], pos[1], pos[2], dth[0], dth[1], dth[2],
+                    dv[0], dv[1], dv[2], pdth[0], pdth[1], pdth[2], pdv[0], pdv[1], pdv[2], dt)
+    q[0], q[1], q[2], q[3] = r[0], r[1], r[2], r[3]
+    v[0], v[1], v[2] = r[4], r[5], r[6]
+    pos[0], pos[1], pos[2] = r[7], r[8], r[9]
 
 
 @njit(cache=True)
@@ -196,29 +224,8 @@ LANES = 8
 _ROWS = 22
 
 
-@njit(cache=True, inline="always")
-def _rotvec_quat(x, y, z):
-    """:func:`mwd._kernels.attitude.q_rotvec` of one state as a tuple ``(w, x, y, z)``, without its branch.
-
-    The series and the sine and cosine are both computed and one is chosen by
-    ``a < 1e-4``: the values of q_rotvec's branch. Where the series is chosen
-    the sine and cosine are taken of 0 instead of the half angle, which the C
-    library returns at once (their result is not used).
-    """
-    a = sqrt(x * x + y * y + z * z)
-    small = a < 1e-4
-    k = 0.5 - a * a / 48.0
-    c = 1.0 - a * a / 8.0 + a ** 4 / 384.0
-    half = 0.0 if small else 0.5 * a
-    kt = math.sin(half) / a
-    ct = math.cos(half)
-    k = k if small else kt
-    c = c if small else ct
-    return c, k * x, k * y, k * z
-
-
-# error_model="numpy" drops numba's division-by-zero checks, which would keep the loop from vectorising (the
-# side of the rotation vector's formula that is not chosen divides by a zero angle)
+# error_model="numpy" drops numba's division-by-zero checks (a branch at each division), which would keep the
+# loop from vectorising
 @njit(cache=True, error_model="numpy")
 def _lane_steps(S, dtheta, dv, dt):
     """:func:`mech_step` over the samples of ``dtheta``/``dv`` (K, 3) for the LANES states of chunk ``S``.
@@ -241,54 +248,18 @@ def _lane_steps(S, dtheta, dv, dt):
             u0 = e0 - S[19 * L + i] * dt
             u1 = e1 - S[20 * L + i] * dt
             u2 = e2 - S[21 * L + i] * dt
-            # from here on mech_step's operations, array entries as scalars
-            sl, cl = math.sin(lat), math.cos(lat)
-            R = radii(lat)
-            RM, RN = R[0], R[1]
-            wr = earth_rate(lat)
-            tr = transport_rate(lat, h, ve0, vn0)
-            wie0, wie1, wie2 = 0.0, wr[0], wr[1]
-            wen0, wen1, wen2 = tr[0], tr[1], tr[2]
-            z0 = (wie0 + wen0) * dt
-            z1 = (wie1 + wen1) * dt
-            z2 = (wie2 + wen2) * dt
-            C = _dcm_entries(qw, qx, qy, qz)
-            s0 = u0 + 0.5 * (t1 * u2 - t2 * u1) + (pt1 * u2 - pt2 * u1 + pv1 * t2 - pv2 * t1) / 12.0
-            s1 = u1 + 0.5 * (t2 * u0 - t0 * u2) + (pt2 * u0 - pt0 * u2 + pv2 * t0 - pv0 * t2) / 12.0
-            s2 = u2 + 0.5 * (t0 * u1 - t1 * u0) + (pt0 * u1 - pt1 * u0 + pv0 * t1 - pv1 * t0) / 12.0
-            cn0 = C[0] * u0 + C[1] * u1 + C[2] * u2
-            cn1 = C[3] * u0 + C[4] * u1 + C[5] * u2
-            cn2 = C[6] * u0 + C[7] * u1 + C[8] * u2
-            f0 = C[0] * s0 + C[1] * s1 + C[2] * s2 - 0.5 * (z1 * cn2 - z2 * cn1)
-            f1 = C[3] * s0 + C[4] * s1 + C[5] * s2 - 0.5 * (z2 * cn0 - z0 * cn2)
-            f2 = C[6] * s0 + C[7] * s1 + C[8] * s2 - 0.5 * (z0 * cn1 - z1 * cn0)
-            w0, w1, w2 = 2 * wie0 + wen0, 2 * wie1 + wen1, 2 * wie2 + wen2
-            g = gravity(lat, h)
-            v0 = ve0 + f0 - (w1 * vu0 - w2 * vn0) * dt
-            v1 = vn0 + f1 - (w2 * ve0 - w0 * vu0) * dt
-            v2 = vu0 + f2 - (w0 * vn0 - w1 * ve0) * dt - g * dt
-            p0 = t0 + (pt1 * t2 - pt2 * t1) / 12.0
-            p1 = t1 + (pt2 * t0 - pt0 * t2) / 12.0
-            p2 = t2 + (pt0 * t1 - pt1 * t0) / 12.0
-            qa = _rotvec_quat(p0, p1, p2)
-            qb = _quat_product(qw, qx, qy, qz, qa[0], qa[1], qa[2], qa[3])
-            qc = _rotvec_quat(-z0, -z1, -z2)
-            qn = _quat_product(qc[0], qc[1], qc[2], qc[3], qb[0], qb[1], qb[2], qb[3])
-            n = sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3])
-            S[i] = qn[0] / n
-            S[L + i] = qn[1] / n
-            S[2 * L + i] = qn[2] / n
-            S[3 * L + i] = qn[3] / n
-            S[4 * L + i] = v0
-            S[5 * L + i] = v1
-            S[6 * L + i] = v2
-            me, mn, mu = 0.5 * (ve0 + v0), 0.5 * (vn0 + v1), 0.5 * (vu0 + v2)
-            h_mid = h + 0.5 * mu * dt
-            dlat = mn * dt / (RM + h_mid)
-            cl_mid = cl - 0.5 * sl * dlat
-            S[7 * L + i] = lat + dlat
-            S[8 * L + i] = lon + me * dt / ((RN + h_mid) * cl_mid)
-            S[9 * L + i] = h + mu * dt
+            r = step_values(qw, qx, qy, qz, ve0, vn0, vu0, lat, lon, h, t0, t1, t2, u0, u1, u2, pt0, pt1, pt2,
+                            pv0, pv1, pv2, dt)
+            S[i] = r[0]
+            S[1 * L + i] = r[1]
+            S[2 * L + i] = r[2]
+            S[3 * L + i] = r[3]
+            S[4 * L + i] = r[4]
+            S[5 * L + i] = r[5]
+            S[6 * L + i] = r[6]
+            S[7 * L + i] = r[7]
+            S[8 * L + i] = r[8]
+            S[9 * L + i] = r[9]
             S[10 * L + i] = t0
             S[11 * L + i] = t1
             S[12 * L + i] = t2
