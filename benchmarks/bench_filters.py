@@ -436,10 +436,8 @@ def main():
         from record import Record
 
         rec = Record("bench_filters.py")
-        rec.meta["sigma_points_threaded"] = strapdown.cores_free()  # at the start (mwd.strapdown.cores_free)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; numba {numba.get_num_threads()} threads; "
-          f"the UKF's sigma-point batches {'multi-threaded' if strapdown.cores_free() else 'serial'} at this load "
-          f"(mwd.strapdown.cores_free)")
+          f"the UKF's sigma points run on one thread (mwd.strapdown.propagate_batch)")
     scn = scenarios.load_scenario("case1")
     if "--stretch-only" in sys.argv[1:]:
         res = scenarios.run(scn, "ekf")

@@ -25,45 +25,14 @@ and so the same bits as alone.
 
 from __future__ import annotations
 
-import concurrent.futures
-import math
-import os
-import time
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from . import attitude, earth
 from ._kernels import strapdown as _kernels
 from .imu import IMUData
 from .kinematics import Reference
-
-
-#: state-steps (states x samples) above which :func:`propagate_batch` uses the multi-threaded kernel
-PARALLEL_MIN_STEPS = 1_000
-#: the multi-threaded kernel only while the 1-minute load average is below the cores plus this (re-read each second)
-PARALLEL_LOAD_MARGIN = 0.5
-_load_state = [-math.inf, True]  # time of the last reading (s, monotonic), whether a core is free
-
-
-def cores_free() -> bool:
-    """Whether the machine's load leaves room for numba's threads (the run's own threads included).
-
-    On a machine whose cores other processes hold, each short parallel region
-    waits for a descheduled thread: Case 1's full UKF took 102 s with two
-    threads and some 56 s with one at a load average of 16 on 2 cores. The
-    kernels are the same arithmetic either way (one state per thread), so the
-    choice changes no result.
-    """
-    now = time.monotonic()
-    if now - _load_state[0] > 1.0:
-        try:
-            load = os.getloadavg()[0]
-        except OSError:
-            load = 0.0
-        _load_state[:] = [now, load < (os.cpu_count() or 1) + PARALLEL_LOAD_MARGIN]
-    return _load_state[1]
 
 
 @dataclass
@@ -128,33 +97,15 @@ def propagate_batch(q, v, pos, prev_dtheta, prev_dv, dtheta, dv, dt, gyro_bias=N
     m = q.shape[0]
     bg = np.zeros((m, 3)) if gyro_bias is None else np.ascontiguousarray(gyro_bias, dtype=float)
     ba = np.zeros((m, 3)) if accel_bias is None else np.ascontiguousarray(accel_bias, dtype=float)
-    # one state (the EKF) runs on one thread: starting threads costs more than the work. Sigma-point
-    # batches run with the states in vector lanes (the same bits, a third of the time or less), their chunks
-    # of LANES states on both cores when numba may use two threads; on a machine loaded by other processes a
-    # thread's hand-over grows a lot (5-12 ms per call measured with numba's threads): they run on one
-    # thread while the load average says the cores are taken
+    # one state (the EKF, the reduced UKF's mean) by the per-state kernel; a batch (the UKF's sigma points) with
+    # the states in vector lanes: the same bits in a third of the time or less. Both on one thread: the sigma
+    # points' chunks on two threads (one through a worker thread, or numba's parallel loop) ran slower than one
+    # thread at every load measured (benchmarks/README.md)
     args = (q, v, pos, prev_dtheta, prev_dv, np.ascontiguousarray(dtheta), np.ascontiguousarray(dv), float(dt), bg, ba)
     if m == 1:
         _kernels.propagate_batch_serial(*args)
-        return
-    chunks = -(-m // _kernels.LANES)
-    if chunks > 1 and m * dtheta.shape[0] > PARALLEL_MIN_STEPS and numba.get_num_threads() > 1 and cores_free():
-        half = chunks // 2  # the first chunks on a second thread (the kernel releases the GIL), the rest here
-        other = _second_thread().submit(_kernels.propagate_sigma, *args, 0, half)
-        _kernels.propagate_sigma(*args, half, chunks)
-        other.result()
     else:
-        _kernels.propagate_sigma(*args, 0, chunks)
-
-
-_pool = []
-
-
-def _second_thread():
-    """The one worker thread of :func:`propagate_batch`, started on first use."""
-    if not _pool:
-        _pool.append(concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="mwd-sigma"))
-    return _pool[0]
+        _kernels.propagate_sigma(*args, 0, -(-m // _kernels.LANES))
 
 
 def free_inertial_from_reference(ref: Reference, imu: IMUData, start: int = 0, stop: int | None = None,

@@ -323,7 +323,7 @@ def _sigma_all_chunks(q, *args):
     kstrap.propagate_sigma(q, *args, 0, -(-q.shape[0] // kstrap.LANES))
 
 
-@pytest.mark.parametrize("kernel", [kstrap.propagate_batch, kstrap.propagate_batch_serial, _sigma_all_chunks])
+@pytest.mark.parametrize("kernel", [kstrap.propagate_batch_serial, _sigma_all_chunks])
 def test_batch_propagation_against_the_numpy_mechanization(rng, kernel):
     K, m = 60, 5
     q0, v0, p0, dtheta, dv, dt = _random_run(rng, K)

@@ -98,25 +98,3 @@ def test_bad_arguments(case1_reference, case1_imu):
         strapdown.free_inertial_from_reference(case1_reference, case1_imu, 10, 5)
     with pytest.raises(ValueError, match="h_ref"):
         strapdown.mechanize([1, 0, 0, 0], [0, 0, 0], 0.9, 0.1, 0.0, case1_imu, h_ref=np.zeros(3))
-
-
-def test_batch_propagation_is_the_same_on_one_thread_or_several(monkeypatch):
-    """strapdown.propagate_batch runs serially while the load average says the cores are taken; same bits."""
-    rng = np.random.default_rng(12)
-    m, K, dt = 31, 100, 0.01
-    q = rng.normal(size=(m, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    v, pos = rng.normal(0, 0.1, (m, 3)), np.column_stack([np.full(m, 0.9), np.full(m, -1.7), np.full(m, 100.0)])
-    pdth, pdv = rng.normal(0, 1e-4, (m, 3)), rng.normal(0, 1e-3, (m, 3))
-    dtheta, dv = rng.normal(0, 1e-4, (K, 3)), rng.normal(0, 1e-3, (K, 3)) + [0, 0, 9.8 * dt]
-    bg, ba = rng.normal(0, 1e-5, (m, 3)), rng.normal(0, 1e-3, (m, 3))
-    out = {}
-    for load in (0.0, 99.0):
-        monkeypatch.setattr(strapdown, "_load_state", [-np.inf, True])
-        monkeypatch.setattr(strapdown.os, "getloadavg", lambda: (load, load, load))
-        assert strapdown.cores_free() is (load == 0.0)
-        x = [a.copy() for a in (q, v, pos, pdth, pdv)]
-        strapdown.propagate_batch(*x, dtheta, dv, dt, bg, ba)
-        out[load] = x
-    for a, b in zip(out[0.0], out[99.0]):
-        assert np.array_equal(a, b)

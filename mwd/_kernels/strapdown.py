@@ -1,9 +1,9 @@
 """The strapdown mechanization kernels of :mod:`mwd.strapdown` (module docstring there for the equations).
 
-:func:`mech_step` is one step in place; :func:`mechanize` runs one
-trajectory and keeps its history; :func:`propagate_batch` and
-:func:`propagate_batch_serial` run a batch of states (e.g. the sigma points
-of the UKF) over a block of samples and keep only the final states, one
+:func:`step_values` is one step on scalars, :func:`mech_step` the same in
+place on arrays; :func:`mechanize` runs one trajectory and keeps its history;
+:func:`propagate_batch_serial` runs a batch of states (e.g. the sigma points
+of the UKF) over a block of samples and keeps only the final states, one
 state after the other; :func:`propagate_sigma` does the same with the
 states side by side in the CPU's vector registers (the same operations on
 each state, so the same bits, in a third of the time or less). The
@@ -14,7 +14,7 @@ Earth model is that of :mod:`mwd.earth`, compiled from its source
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..earth import sqrt
 from .attitude import _dcm_entries, _quat_product
@@ -168,8 +168,8 @@ def mechanize(q0, v0, pos0, dtheta, dv, dt, pdth0, pdv0, h_ref, hold_height, out
 def _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
     """Propagate state ``i`` of a batch over all increments, in place (biases removed first).
 
-    Compiled once and called by both batch kernels, not inlined into each: numba would type and lower the
-    mechanization once per kernel (in the parallel one, inside its parallel loop, at a higher cost still)."""
+    Compiled once and called, not inlined into the batch kernel: numba would type and lower the
+    mechanization once more."""
     wie = np.empty(3)
     wen = np.empty(3)
     qa = np.empty(4)
@@ -188,9 +188,9 @@ def _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
             pv[a] = cdv[a]
 
 
-@njit(cache=True, parallel=True)
-def propagate_batch(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
-    """Propagate m states together over a block of increments, in place, one thread per share of states.
+@njit(cache=True)
+def propagate_batch_serial(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
+    """Propagate m states over a block of increments, in place, one state after the other.
 
     ``q`` (m, 4), ``v`` (m, 3), ``pos`` (m, 3), ``pdth``/``pdv`` (m, 3) the
     previous corrected increments of each state; ``dtheta``/``dv`` (K, 3)
@@ -198,14 +198,6 @@ def propagate_batch(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
     accelerometer bias (rad/s, m/s^2), removed before the step. Memory use is
     independent of K: only the final states are kept.
     """
-    for i in prange(q.shape[0]):
-        _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
-
-
-@njit(cache=True)
-def propagate_batch_serial(q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba):
-    """:func:`propagate_batch` on one thread: for the short blocks of a filter cycle, where starting
-    threads costs more than the work."""
     for i in range(q.shape[0]):
         _propagate_state(i, q, v, pos, pdth, pdv, dtheta, dv, dt, bg, ba)
 
